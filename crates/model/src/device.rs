@@ -78,6 +78,50 @@ pub struct CurrentDemand {
     pub d_velocity: f64,
 }
 
+/// What a control law sees at one instant: the measurements a sleeper
+/// controller could have.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct ControlInput {
+    /// Time t \[s\].
+    pub time: f64,
+    /// Wheel position xi \[m\].
+    pub position: f64,
+    /// Track displacement z_t \[m\].
+    pub track_displacement: f64,
+    /// Track velocity dz_t (the damper's relative velocity) \[m/s\].
+    pub track_velocity: f64,
+    /// Track acceleration ddz_t \[m/s^2\] (from the current state: no algebraic loop).
+    pub track_acceleration: f64,
+    /// The device's current i_act \[A\].
+    pub current: f64,
+    /// The device that is being controlled.
+    pub device: Device,
+}
+
+/// A control law for the semi-active device, evaluated inside the
+/// right-hand side: the open interface through which a user's own law
+/// plugs into the plant ([`Plant::set_control_law`](crate::Plant::set_control_law)).
+/// The built-in laws of [`ControllerSpec`] implement it too.
+///
+/// The returned demand is clamped to `[0, i_max]` by the plant. Its slopes
+/// feed the analytic Jacobian: a law that leaves them zero still runs
+/// correctly with every integrator, but implicit methods then see an
+/// approximate Jacobian and may take more Newton iterations.
+pub trait ControlLaw: std::fmt::Debug + Send + Sync {
+    /// The current demand i_des \[A\] and its slopes with respect to the
+    /// track's acceleration and velocity.
+    fn demand(&self, input: &ControlInput) -> CurrentDemand;
+}
+
+impl ControlLaw for ControllerSpec {
+    fn demand(&self, input: &ControlInput) -> CurrentDemand {
+        let mut device = input.device;
+        device.controller = *self;
+        device.demand(input.track_acceleration, input.track_velocity, 0.0)
+    }
+}
+
 /// A validated device.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Device {
@@ -157,10 +201,11 @@ impl Device {
     /// track velocity `dz` [m/s] (MODEL.md section 6): where the device can
     /// give the force (`f_des dz > 0`), the current whose damping is
     /// `f_des / dz`, clamped to [0, i_max]; otherwise 0. Returns the current
-    /// and its slopes with respect to `f_des` and `dz`.
+    /// and its slopes with respect to `f_des` and `dz`. A user's
+    /// [`ControlLaw`] that asks for a force calls this to get a current.
     #[must_use]
     #[inline]
-    fn current_for_force(&self, f_des: f64, dz: f64) -> (f64, f64, f64) {
+    pub fn current_for_force(&self, f_des: f64, dz: f64) -> (f64, f64, f64) {
         if f_des * dz <= 0.0 {
             return (0.0, 0.0, 0.0);
         }

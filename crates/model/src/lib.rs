@@ -37,7 +37,7 @@ mod wheelset;
 
 pub use contact::{Contact, ContactSpec, NormalForce, NormalLaw};
 pub use creep::{CreepForce, CreepLaw, CreepLawKind, CreepSpec, PolachParams};
-pub use device::{ControllerSpec, CurrentDemand, Device, DeviceSpec};
+pub use device::{ControlInput, ControlLaw, ControllerSpec, CurrentDemand, Device, DeviceSpec};
 pub use energy::PowerTerms;
 pub use error::ModelError;
 pub use irregularity::{Harmonics, Irregularity, IrregularitySpec, Profile, Psd};

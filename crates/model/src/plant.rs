@@ -5,7 +5,7 @@ use railwear_ode::{Branch, OdeSystem, RhsError};
 
 use crate::contact::{Contact, NormalForce};
 use crate::creep::{CreepForce, CreepLaw};
-use crate::device::CurrentDemand;
+use crate::device::{ControlInput, ControlLaw, CurrentDemand};
 use crate::error::{ModelError, positive};
 use crate::irregularity::Irregularity;
 use crate::spec::ModelSpec;
@@ -107,6 +107,7 @@ pub struct Plant {
     input_names: Vec<String>,
     current_demand: f64,
     relax_time: f64,
+    control_law: Option<std::sync::Arc<dyn ControlLaw>>,
 }
 
 /// The outputs after the states, in order (MODEL.md section 8).
@@ -254,6 +255,7 @@ impl Plant {
             input_names,
             current_demand: 0.0,
             relax_time,
+            control_law: None,
         })
     }
 
@@ -388,6 +390,13 @@ impl Plant {
         self.current_demand = if current.is_finite() { current } else { 0.0 };
     }
 
+    /// Replaces the law of every device by `law`, evaluated inside the
+    /// right-hand side (a user's own controller; see [`ControlLaw`]).
+    /// `None` goes back to the laws of the spec.
+    pub fn set_control_law(&mut self, law: Option<std::sync::Arc<dyn ControlLaw>>) {
+        self.control_law = law;
+    }
+
     /// The held external current demand \[A\].
     #[must_use]
     pub fn current_demand(&self) -> f64 {
@@ -509,12 +518,31 @@ impl Plant {
         let f_act = device_damping * dzt;
         let track_acc =
             (kt * self.z0 - normal.force - f_act - seg.damping * dzt - kt * zt) / seg.mass;
-        let (demand, relax_time) = match &seg.device {
-            Some(d) => (
+        let (demand, relax_time) = match (&seg.device, &self.control_law) {
+            (Some(d), Some(law)) => {
+                let mut demand = law.demand(&ControlInput {
+                    time: t,
+                    position: xi,
+                    track_displacement: zt,
+                    track_velocity: dzt,
+                    track_acceleration: track_acc,
+                    current,
+                    device: *d,
+                });
+                let clamped = demand.current.clamp(0.0, d.current_max);
+                if clamped != demand.current || !clamped.is_finite() {
+                    demand = CurrentDemand {
+                        current: if clamped.is_finite() { clamped } else { 0.0 },
+                        ..CurrentDemand::default()
+                    };
+                }
+                (demand, d.time_constant)
+            }
+            (Some(d), None) => (
                 d.demand(track_acc, dzt, self.current_demand),
                 d.time_constant,
             ),
-            None => (CurrentDemand::default(), self.relax_time),
+            (None, _) => (CurrentDemand::default(), self.relax_time),
         };
         Point {
             segment,
