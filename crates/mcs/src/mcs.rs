@@ -11,9 +11,13 @@ use crate::{Evaluation, InitList, McsError, McsOptions, McsResult, Phase, Progre
 const GOLDEN: f64 = 0.618_033_988_749_894_8;
 /// Splitting by rank splits at `x_i + (2/3)(y_i - x_i)`.
 const RANK_SPLIT: f64 = 2.0 / 3.0;
-/// Splitting by expected gain never splits closer to the base vertex than
-/// this fraction of the box width (a safeguard of this implementation; the
-/// expected gain itself uses the unrestricted model minimiser).
+/// Splitting by expected gain minimises the coordinate's quadratic model
+/// only over the part of the box at least this fraction of the width away
+/// from the base vertex, and the expected gain is the model's value there
+/// (the reference's `exgain.m`, with `subint`'s `x + (y - x)/10`).
+/// Crediting a box with the gain of a model minimiser next to its base
+/// vertex, where the split cannot go, made the first sweep on Shekel 5 split
+/// along a chain of boxes with gains of ~2e-4 into a side basin.
 const GAIN_SAFEGUARD: f64 = 0.1;
 /// Two points closer than this (relative to the box widths, max-norm) are one
 /// point for the shopping basket.
@@ -389,8 +393,12 @@ impl<'m, 'a, F: FnMut(&[f64]) -> f64> Run<'m, 'a, F> {
                 (a.min(v), b.max(v))
             });
             *var = if hi > lo { hi - lo } else { 0.0 };
+            // Expected gain of splitting a coordinate never split, at the
+            // initialisation list: the best value of its line minus the
+            // value at the initial point (paper, Section 2.4; `exgain.m`).
             let base = self.f0[i][self.m.initial[i]];
-            let gain = line_minimum(&self.m.list[i], &self.f0[i]) - base;
+            let best = self.f0[i].iter().copied().fold(f64::INFINITY, f64::min);
+            let gain = best - base;
             self.init_gain[i] = if gain.is_nan() { 0.0 } else { gain.min(0.0) };
         }
         let mut order: Vec<usize> = (0..self.n).collect();
@@ -522,14 +530,17 @@ impl<'m, 'a, F: FnMut(&[f64]) -> f64> Run<'m, 'a, F> {
             }
         };
         let smax = self.smax;
-        let mut best_l = 0;
-        for l in 1..len {
+        // The best point of the line: the first strictly better than the
+        // box's base vertex, else the base vertex itself (`init.m`).
+        let x_base = self.boxes.base(b)[i];
+        let mut best_l = list.iter().position(|&v| v == x_base).unwrap_or(0);
+        for l in 0..len {
             if fl[l] < fl[best_l] {
                 best_l = l;
             }
         }
+        let go_left = continue_left(list, fl, lo, hi, best_l);
         let mut next = NONE;
-        let mut next_width = -1.0;
         for l in 0..len {
             let stencil = pick_stencil(list[l], &self.line);
             let left = if l == 0 { lo } else { golden(l) };
@@ -548,9 +559,8 @@ impl<'m, 'a, F: FnMut(&[f64]) -> f64> Run<'m, 'a, F> {
                     };
                     let k = self.boxes.push_child(b, i, &child);
                     place(&self.boxes, &mut self.record, &mut self.candidates, smax, k);
-                    if l == best_l && c - a > next_width {
+                    if l == best_l && (next == NONE || !go_left) {
                         next = k;
-                        next_width = c - a;
                     }
                 }
             }
@@ -597,7 +607,7 @@ impl<'m, 'a, F: FnMut(&[f64]) -> f64> Run<'m, 'a, F> {
                 y,
                 z,
                 fz,
-                if (y - z).abs() >= small { 1 } else { 2 },
+                if (y - z).abs() > small { 1 } else { 2 },
                 stencil_z,
             ),
         ];
@@ -746,8 +756,9 @@ fn place(boxes: &Boxes, record: &mut [usize], candidates: &mut Vec<usize>, smax:
 
 /// Expected gain along one coordinate from the quadratic through the base
 /// vertex `(x, fx)` and the stencil, minimised over the box's extent from
-/// `x` to `y`: `(e, z)` with `e = min q - fx <= 0` and `z` the splitting
-/// value (`NaN` with `e = 0` if there is no usable model).
+/// `x + GAIN_SAFEGUARD (y - x)` to `y`: `(e, z)` with `e = min q - fx <= 0`
+/// and `z` the minimiser, the splitting value (`NaN` with `e = 0` if there
+/// is no usable model or the model does not decrease there).
 fn quadratic_gain(x: f64, fx: f64, y: f64, st: Stencil) -> (f64, f64) {
     let [xa, fa, xb, fb] = st;
     if !(fx.is_finite() && fa.is_finite() && fb.is_finite() && xa.is_finite() && xb.is_finite()) {
@@ -762,19 +773,20 @@ fn quadratic_gain(x: f64, fx: f64, y: f64, st: Stencil) -> (f64, f64) {
     let beta = (da - db) / (ta - tb);
     let alpha = da - beta * ta;
     let q = |t: f64| alpha * t + beta * t * t;
-    let mut t = d;
+    // The model is minimised over the part of the box at least
+    // `GAIN_SAFEGUARD` of the width away from the base vertex, and the gain
+    // is the model's value there (`exgain.m` with `subint` and `quadmin`).
+    let (t0, t1) = (GAIN_SAFEGUARD * d, d);
+    let mut t = if q(t0) < q(t1) { t0 } else { t1 };
     if beta > 0.0 {
         let tv = -alpha / (2.0 * beta);
-        if tv * d > 0.0 && tv.abs() < d.abs() && q(tv) < q(t) {
+        if (tv - t0) * (t1 - tv) >= 0.0 {
             t = tv;
         }
     }
     let e = q(t);
     if e.is_nan() || e >= 0.0 {
         return (0.0, f64::NAN);
-    }
-    if t.abs() < GAIN_SAFEGUARD * d.abs() {
-        t = GAIN_SAFEGUARD * d;
     }
     (e, x + t)
 }
@@ -829,23 +841,60 @@ fn pick_stencil(at: f64, line: &[(f64, f64)]) -> Stencil {
     }
 }
 
-/// Smallest value of the piecewise-quadratic interpolant of `(xs, fs)`:
-/// the values themselves and the vertices of the convex parabolas through
-/// consecutive triples that lie between the triple's ends.
-fn line_minimum(xs: &[f64], fs: &[f64]) -> f64 {
-    let mut best = fs.iter().copied().fold(f64::INFINITY, f64::min);
-    for l in 1..xs.len() - 1 {
-        let st = [xs[l - 1], fs[l - 1], xs[l + 1], fs[l + 1]];
-        let (e, z) = quadratic_gain(xs[l], fs[l], xs[l + 1], st);
-        let (e2, z2) = quadratic_gain(xs[l], fs[l], xs[l - 1], st);
-        if z.is_finite() {
-            best = best.min(fs[l] + e);
-        }
-        if z2.is_finite() {
-            best = best.min(fs[l] + e2);
+/// Which of the (up to two) boxes with base vertex `list[l]`, the best
+/// point of an initialisation-list line, the initialisation procedure
+/// continues with: the one containing the minimiser of the quadratic
+/// interpolant through `list[l]` and its two neighbours in the list (the two
+/// nearest at an end of the list), minimised over the neighbours' span
+/// (extended to the bound `lo` or `hi` when a neighbour is the first or last
+/// value). `true` for the box on the left of `list[l]`. Paper, Section 2.2,
+/// and the reference's `initbox.m`: "If x0(i,istar(i)) belongs to two
+/// boxes, the one containing the minimizer of the quadratic model in
+/// coordinate i is taken as the current box for the next coordinate."
+fn continue_left(list: &[f64], fl: &[f64], lo: f64, hi: f64, l: usize) -> bool {
+    let len = list.len();
+    let has_left = list[0] > lo || l > 0;
+    let has_right = list[len - 1] < hi || l < len - 1;
+    if !(has_left && has_right) {
+        return has_left;
+    }
+    // The triple: centred at `l` inside the list, the end triple at an end.
+    let first = l.saturating_sub(1).min(len - 3);
+    let a = if first == 0 { lo } else { list[first] };
+    let c = if first + 2 == len - 1 {
+        hi
+    } else {
+        list[first + 2]
+    };
+    let xs = [list[first], list[first + 1], list[first + 2]];
+    let fs = [fl[first], fl[first + 1], fl[first + 2]];
+    let xl = quadratic_minimiser(a, c, xs, fs);
+    if l == 0 {
+        // The reference goes left only if the model's minimiser is strictly left.
+        xl < list[0]
+    } else {
+        xl <= list[l]
+    }
+}
+
+/// Minimiser over `[a, c]` of the parabola through three points (as the
+/// reference's `quadmin`): the vertex if the parabola is convex and the
+/// vertex lies in `[a, c]`, else the end with the smaller value (`c` on a tie).
+fn quadratic_minimiser(a: f64, c: f64, xs: [f64; 3], fs: [f64; 3]) -> f64 {
+    // Newton form q(x) = f0 + d1 (x - x0) + d2 (x - x0)(x - x1).
+    let d1 = (fs[1] - fs[0]) / (xs[1] - xs[0]);
+    let d2 = ((fs[2] - fs[1]) / (xs[2] - xs[1]) - d1) / (xs[2] - xs[0]);
+    let q = |x: f64| fs[0] + d1 * (x - xs[0]) + d2 * (x - xs[0]) * (x - xs[1]);
+    if !(d1.is_finite() && d2.is_finite()) {
+        return c;
+    }
+    if d2 > 0.0 {
+        let v = 0.5 * (xs[0] + xs[1]) - 0.5 * d1 / d2;
+        if (a..=c).contains(&v) {
+            return v;
         }
     }
-    best
+    if q(a) < q(c) { a } else { c }
 }
 
 #[cfg(test)]
@@ -866,10 +915,38 @@ mod tests {
 
     #[test]
     fn quadratic_gain_safeguards_splits_next_to_the_base() {
-        // Vertex at 0.01 of a box of width 1: the split moves to 0.1.
+        // q(t) = t^2 - 0.15 t: vertex at 0.075, inside 0.1 of the width 1.
+        // The model is minimised over [0.1, 1]: split at 0.1, and the gain is
+        // q(0.1) = -0.005, not the vertex value q(0.075) = -0.005625.
+        let f = |t: f64| t * t - 0.15 * t;
+        let (e, z) = quadratic_gain(0.0, f(0.0), 1.0, [1.0, f(1.0), 2.0, f(2.0)]);
+        // Exact interpolation of a parabola: only rounding errors.
+        assert!(
+            (e + 0.005).abs() < 1e-15 && (z - GAIN_SAFEGUARD).abs() < 1e-15,
+            "{e} {z}"
+        );
+        // Vertex at 0.01: q rises from 0.1 on, q(0.1) > 0 = q(0): no gain.
         let f = |t: f64| (t - 0.01) * (t - 0.01);
         let (e, z) = quadratic_gain(0.0, f(0.0), 1.0, [1.0, f(1.0), 2.0, f(2.0)]);
-        assert!(e < 0.0 && (z - GAIN_SAFEGUARD).abs() < 1e-15, "{e} {z}");
+        assert!(e == 0.0 && z.is_nan(), "{e} {z}");
+    }
+
+    #[test]
+    fn initialisation_continues_towards_the_model_minimiser() {
+        // Values 0, -1, -0.5 at 0, 5, 10: the parabola's vertex lies right of
+        // 5 (at 5 + 5 * 0.5 / 3 = 5.83), so the box right of 5 is taken.
+        let list = [0.0, 5.0, 10.0];
+        assert!(!continue_left(&list, &[0.0, -1.0, -0.5], 0.0, 10.0, 1));
+        // Mirrored values: the vertex lies left of 5.
+        assert!(continue_left(&list, &[-0.5, -1.0, 0.0], 0.0, 10.0, 1));
+        // Best point at a bound: only one box contains it.
+        assert!(!continue_left(&list, &[-2.0, -1.0, 0.0], 0.0, 10.0, 0));
+        assert!(continue_left(&list, &[0.0, -1.0, -2.0], 0.0, 10.0, 2));
+        // A list inside the bounds, best at its upper end 8 < 10 with the
+        // values still falling: the model's minimiser over [2, 10] is 10,
+        // in the box [8, 10].
+        let list = [2.0, 5.0, 8.0];
+        assert!(!continue_left(&list, &[0.0, -1.0, -2.0], 0.0, 10.0, 2));
     }
 
     #[test]
@@ -886,13 +963,5 @@ mod tests {
         assert_eq!(pick_stencil(0.0, &line), [0.2, 4.0, 0.5, 2.0]);
         assert_eq!(pick_stencil(1.0, &line), [0.5, 2.0, 0.2, 4.0]);
         assert!(pick_stencil(0.0, &line[..2])[0].is_nan());
-    }
-
-    #[test]
-    fn line_minimum_of_a_parabola_is_its_vertex() {
-        // (x - 0.25)^2 on the list 0, 0.5, 1: the parabola is exact, minimum 0.
-        let xs = [0.0, 0.5, 1.0];
-        let fs: Vec<f64> = xs.iter().map(|x| (x - 0.25) * (x - 0.25)).collect();
-        assert!(line_minimum(&xs, &fs).abs() < 1e-15);
     }
 }

@@ -7,7 +7,7 @@
 //! the "sweeps without progress" stop is not used in that mode. That is
 //! `global_minimum_within_default_budget`. The plain default run (stopping
 //! after `3n` sweeps without progress, as a user without a known minimum
-//! would run it) is checked separately.
+//! would run it) is checked separately, to the same accuracy.
 
 // Tests may panic on failure; that is how they fail.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -57,15 +57,17 @@ fn global_minimum_within_default_budget() {
 }
 
 #[test]
-fn plain_defaults_find_the_global_minimum_except_shekel_5() {
-    // Measured: with the plain defaults every function but Shekel 5 is
-    // solved to 1e-4 (most to ~1e-15, by the local search). On Shekel 5 the
-    // first local search ends in the basin at (6, 6, 6, 6), f = -2.68, and
-    // 12 = 3n sweeps pass without progress before the narrow global basin is
-    // split (the test mode above needs 52 sweeps, 275 evaluations). That is
-    // a property of the 3n stopping rule, reported in validation/README.md;
-    // the test pins the other nine so a regression shows.
-    for t in ALL.iter().filter(|t| t.name != "Shekel 5") {
+fn plain_defaults_find_the_global_minimum() {
+    // With the plain defaults (stop after 3n sweeps without progress) every
+    // function of the set is solved to the paper's accuracy 1e-4. Measured: 1.2e-5 on
+    // Shekel 7 (its local search stops early), <= 1e-14 on the other nine.
+    // Shekel 5 is the sensitive one: before the expected gain was computed
+    // as in the reference (model minimised at least 0.1 of the width from
+    // the base vertex, the list's best value minus the initial value for an
+    // unsplit coordinate), the first sweep followed gains of ~2e-4 into the
+    // basin at (6, 6, 6, 6), f = -2.68, and 12 = 3n sweeps passed before the
+    // global basin was split; validation/README.md has the trace.
+    for t in ALL {
         let mcs =
             Mcs::new(t.lower.to_vec(), t.upper.to_vec(), McsOptions::default()).expect("valid");
         let mut f = |x: &[f64]| (t.f)(x);
@@ -87,7 +89,7 @@ fn without_local_search_no_local_evaluations_are_made() {
     // Local search off: MCS is then the box splitting alone, and the basket
     // holds the base vertices of the boxes that reached level smax. Without
     // the local search the sweeps refine slowly (measured: Branin error
-    // 3.2e-2 after 200 and after 2000 evaluations; see validation/README.md),
+    // 2.9e-2 after 200 and after 2000 evaluations; see validation/README.md),
     // so this checks the bookkeeping, not an accuracy.
     let options = McsOptions::default().with_local_steps(0);
     let t = railwear_mcs::test_functions::BRANIN;
