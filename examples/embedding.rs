@@ -20,26 +20,34 @@
 //!    sample;
 //! 4. between samples it watches the abrasion rate at 15 kHz (1 mm of track
 //!    at 15 m/s), the resolution the wear measures need;
-//! 5. repeats the run with the device left at zero current (the passive,
+//! 5. runs the same law a second way, inside the right-hand side at every
+//!    evaluation (a [`ControlLaw`] installed with `Plant::set_control_law`:
+//!    the continuous-time ideal of the sampled loop);
+//! 6. repeats the run with the device left at zero current (the passive,
 //!    soft track) and compares the maximum abrasion rate in the paper's
 //!    evaluation window, 5 m to 7 m.
 //!
 //! Everything is SI: time [s], position along the track xi [m], forces [N],
 //! the abrasion rate w = -T eps [N], currents [A].
 //!
-//! The law here is an illustration of the interface, not a tuned design.
-//! On the uncalibrated `paper` preset, acceleration feedback sampled at
-//! 1 kHz does not reduce the window maximum of |w|: it rose by 37 % at
-//! gain -100 kg, and by 4-66 % at every gain tried between -300 and +300 kg
-//! (the maximum is set by ~300 Hz torsional peaks that a 1 kHz loop and a
-//! 2 ms current lag cannot follow; see MODEL.md section 10). Put your own
-//! law in [`Law::current`] and compare.
+//! The law here is an illustration of the interface, not a tuned design:
+//! put your own in [`Law::current`] (sampled) or in a [`ControlLaw`]
+//! (continuous) and compare. On the calibrated `paper` preset with
+//! Dormand-Prince, gain -100 kg, it printed: passive window max of |w|
+//! 4.274 N; sampled at 1 kHz 4.303 N (+0.7 %); continuous 4.264 N
+//! (-0.2 %). The gain is small: `railwear optimise --scenario paper-e7`
+//! finds the best one at the bound of its range and cuts the window
+//! maximum by about 40 % (the window maximum is set by ~300 Hz torsional
+//! peaks that a 1 kHz loop and a current lag of milliseconds cannot follow).
 
 use std::error::Error;
+use std::sync::Arc;
 
 use railwear::methods::Method;
 use railwear::model::measures::WindowAccumulator;
-use railwear::model::{ControllerSpec, DeviceSpec, Plant, presets};
+use railwear::model::{
+    ControlInput, ControlLaw, ControllerSpec, CurrentDemand, DeviceSpec, Plant, presets,
+};
 use railwear::ode::{AbsTol, Integrator, Options};
 
 /// Control period [s]: a 1 kHz controller.
@@ -67,6 +75,35 @@ enum Law {
         /// Gain [kg] (N per m/s^2).
         gain: f64,
     },
+    /// The same feedback evaluated inside the right-hand side
+    /// ([`ContinuousFeedback`]), with no sampling.
+    Continuous {
+        /// Gain [kg].
+        gain: f64,
+    },
+}
+
+/// Acceleration feedback as a [`ControlLaw`]: the plant calls it at every
+/// right-hand side evaluation with the track's state, and clamps what it
+/// returns to [0, i_max]. The slopes let implicit integrators build an
+/// exact Jacobian; leaving them zero would also work.
+#[derive(Debug)]
+struct ContinuousFeedback {
+    /// Gain [kg].
+    gain: f64,
+}
+
+impl ControlLaw for ContinuousFeedback {
+    fn demand(&self, input: &ControlInput) -> CurrentDemand {
+        let (current, d_force, d_velocity) = input
+            .device
+            .current_for_force(self.gain * input.track_acceleration, input.track_velocity);
+        CurrentDemand {
+            current,
+            d_acceleration: d_force * self.gain,
+            d_velocity,
+        }
+    }
 }
 
 /// What the controller needs to know about the device: its damping law
@@ -82,7 +119,7 @@ impl Law {
     /// velocity `vel` [m/s].
     fn current(self, device: &DeviceModel, acc: f64, vel: f64) -> f64 {
         match self {
-            Self::Passive => 0.0,
+            Self::Passive | Self::Continuous { .. } => 0.0,
             Self::AccelerationFeedback { gain } => {
                 let force = gain * acc;
                 if force * vel <= 0.0 {
@@ -138,6 +175,13 @@ fn main() -> Result<(), Box<dyn Error>> {
         Law::AccelerationFeedback { gain: -100.0 },
         true,
     )?;
+    let continuous = run(
+        &mut plant,
+        method,
+        &device,
+        Law::Continuous { gain: -100.0 },
+        false,
+    )?;
     let passive = run(&mut plant, method, &device, Law::Passive, false)?;
 
     // --- 5. Summary -------------------------------------------------------
@@ -146,7 +190,11 @@ fn main() -> Result<(), Box<dyn Error>> {
         "\nwindow {lo}-{hi} m ({} samples):",
         controlled.abrasion.samples
     );
-    for (name, r) in [("passive (i = 0)", &passive), ("controlled", &controlled)] {
+    for (name, r) in [
+        ("passive (i = 0)", &passive),
+        ("sampled 1 kHz", &controlled),
+        ("continuous", &continuous),
+    ] {
         println!(
             "  {name:<16} |w| mean {:8.4} N   max {:8.4} N   rms {:8.4} N   max i {:.3} A   \
              {} steps, {} restarts",
@@ -158,8 +206,10 @@ fn main() -> Result<(), Box<dyn Error>> {
             r.statistics.restarts
         );
     }
-    let change = 100.0 * (controlled.abrasion.max / passive.abrasion.max - 1.0);
-    println!("  change of the window maximum of |w|: {change:+.1} %");
+    for (name, r) in [("sampled", &controlled), ("continuous", &continuous)] {
+        let change = 100.0 * (r.abrasion.max / passive.abrasion.max - 1.0);
+        println!("  change of the window maximum of |w|, {name}: {change:+.1} %");
+    }
     Ok(())
 }
 
@@ -192,6 +242,19 @@ fn run(
     let acceleration = index("ddz_t")?; // track acceleration [m/s^2]
     let velocity = index("dz_t")?; // track velocity [m/s]
     let mut out = vec![0.0; plant.output_names().len()];
+
+    // The continuous law lives inside the plant; the sampled ones set the
+    // held input below.
+    let continuous = match law {
+        Law::Continuous { gain } => {
+            plant.set_control_law(Some(Arc::new(ContinuousFeedback { gain })));
+            true
+        }
+        _ => {
+            plant.set_control_law(None);
+            false
+        }
+    };
 
     // Start from rest at the static equilibrium, with the segment
     // boundaries (none on this one-segment track) as stop times.
@@ -231,10 +294,14 @@ fn run(
         // Control: the user's own law, held until the next sample
         // (zero-order hold). Changing an input is a discontinuity of the
         // right-hand side: the integrator must forget its history.
-        let demand = law.current(device, out[acceleration], out[velocity]);
-        max_current = max_current.max(demand);
-        plant.set_current_demand(demand);
-        integrator.restart(plant)?;
+        if continuous {
+            max_current = max_current.max(out[current]);
+        } else {
+            let demand = law.current(device, out[acceleration], out[velocity]);
+            max_current = max_current.max(demand);
+            plant.set_current_demand(demand);
+            integrator.restart(plant)?;
+        }
 
         // Integrate to the next control sample, watching the wear on the way.
         for j in 1..=MONITOR {
@@ -246,6 +313,7 @@ fn run(
             }
         }
     }
+    plant.set_control_law(None);
     Ok(RunResult {
         abrasion: window.stats(),
         max_current,
