@@ -848,9 +848,9 @@ fn pick_stencil(at: f64, line: &[(f64, f64)]) -> Stencil {
 /// nearest at an end of the list), minimised over the neighbours' span
 /// (extended to the bound `lo` or `hi` when a neighbour is the first or last
 /// value). `true` for the box on the left of `list[l]`. Paper, Section 2.2,
-/// and the reference's `initbox.m`: "If x0(i,istar(i)) belongs to two
-/// boxes, the one containing the minimizer of the quadratic model in
-/// coordinate i is taken as the current box for the next coordinate."
+/// and the reference's `initbox.m`: when the best point lies on the border
+/// of two boxes, the initialisation goes on with the one that holds the
+/// minimiser of that coordinate's quadratic model.
 fn continue_left(list: &[f64], fl: &[f64], lo: f64, hi: f64, l: usize) -> bool {
     let len = list.len();
     let has_left = list[0] > lo || l > 0;
