@@ -515,6 +515,19 @@ impl Irregularity {
         }
     }
 
+    /// `h(xi)` \[m\] and `dh/dxi` \[-\] by the reference evaluation: as
+    /// [`eval`](Self::eval), but a tabulated profile is summed directly
+    /// ([`Harmonics::eval_direct`]). What depends on it (the starting
+    /// equilibrium) is then the same, bit for bit, whether or not and over
+    /// which range the profile was tabulated.
+    #[must_use]
+    pub fn eval_reference(&self, xi: f64) -> (f64, f64) {
+        match self {
+            Self::Tabulated(table) => table.harmonics().eval_direct(xi),
+            other => other.eval(xi),
+        }
+    }
+
     /// The harmonics, when the profile is a sum of them.
     #[must_use]
     pub fn harmonics(&self) -> Option<&Harmonics> {

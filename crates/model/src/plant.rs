@@ -485,7 +485,8 @@ impl Plant {
                 (h, self.speed * dh_dxi, dk, kt)
             }
             Excitation::Frozen => {
-                let (h, _) = self.irregularity.eval(xi);
+                // The direct sum: the equilibrium does not depend on a table.
+                let (h, _) = self.irregularity.eval_reference(xi);
                 let (dk, kt) = seg.stiffness_at(xi);
                 (h, 0.0, dk, kt)
             }
@@ -762,7 +763,9 @@ impl Plant {
     /// method on the analytic Jacobian. A run starts from it "at rest at
     /// the static equilibrium" without an initial jolt. With a smooth rail
     /// on the reference segment it is the zero state; with a device the
-    /// current sits at its steady demand.
+    /// current sits at its steady demand. The irregularity is summed
+    /// directly even when it is tabulated, so that the equilibrium, and a
+    /// run that starts from it, does not depend on the table.
     #[must_use]
     pub fn equilibrium(&self, t: f64) -> Vec<f64> {
         self.static_state(t, Excitation::Frozen)

@@ -3,11 +3,14 @@
 //! Coordinate Search to minimise the window maximum of |w|, and the
 //! comparison with the passive track and the device at constant current.
 
+use std::sync::Arc;
+
 use railwear_mcs::{Mcs, McsOptions, Progress, StopReason};
 use railwear_model::measures::Spectrum;
 use railwear_model::{ControllerSpec, ModelSpec, Plant};
 use serde::{Deserialize, Serialize};
 
+use crate::run::tabulate_for_run;
 use crate::{RunOutput, Scenario, SimError, WindowSeries, run_plant};
 
 /// Long waves of the abrasion rate: wavelengths above 0.3 m (paper 4.3:
@@ -158,18 +161,25 @@ pub fn optimise_gain(
         options = options.with_max_evaluations(spec.max_evaluations)?;
     }
     let mcs = Mcs::new(vec![lo], vec![hi], options)?;
-    // Validate the model once with a gain inside the bounds.
-    Plant::new(&with_law(
-        &scenario.model,
-        ControllerSpec::AccelerationFeedback { gain: lo },
-    ))?;
+    // The plant and its irregularity table are built once (the table costs
+    // more than a run's integration); each evaluation only changes the law.
+    // A law installed with `set_control_law` computes exactly what the same
+    // law in the spec computes (railwear-model's tests/control_law.rs), so
+    // the evaluations equal runs of `with_law` models bit for bit.
+    let base = tabulate_for_run(
+        Plant::new(&with_law(
+            &scenario.model,
+            ControllerSpec::AccelerationFeedback { gain: lo },
+        ))?,
+        &scenario.run,
+    )?;
     let mut failed = 0usize;
     let mut objective = |x: &[f64]| -> f64 {
-        let model = with_law(
-            &scenario.model,
-            ControllerSpec::AccelerationFeedback { gain: x[0] },
-        );
-        match run_model(scenario, &model) {
+        let mut plant = base.clone();
+        plant.set_control_law(Some(Arc::new(ControllerSpec::AccelerationFeedback {
+            gain: x[0],
+        })));
+        match run_plant(&scenario.name, &plant, &scenario.run, None) {
             Ok(r) => r.summary.abrasion.max,
             Err(_) => {
                 failed += 1;

@@ -99,3 +99,46 @@ fn runs_are_deterministic() {
     sb.wall_time_s = 0.0;
     assert_eq!(sa, sb);
 }
+
+/// The optimisation loop's shortcut is exact: a plant tabulated once
+/// (`tabulate_for_run`) with the law installed by `set_control_law` gives,
+/// bit for bit, the run of a plant built fresh with that law in its spec.
+/// At the E7 optimum (a gain at the bound, where the law switches hard) the
+/// window max of |w| moves by 1e-5 relative under a round-off change of the
+/// start, so anything short of bit identity would show.
+#[test]
+fn pre_tabulated_plant_with_a_law_runs_as_a_fresh_one() {
+    use std::sync::Arc;
+
+    use railwear_model::{ControllerSpec, Plant};
+    use railwear_sim::{run_plant, tabulate_for_run};
+
+    let scenario = Scenario::builtin("paper-e7").unwrap();
+    let [lo, _] = scenario.optimise.as_ref().unwrap().gain_bounds;
+    let with_gain = |gain: f64| {
+        let mut model = scenario.model.clone();
+        for s in &mut model.track.segments {
+            if let Some(d) = &mut s.device {
+                d.controller = ControllerSpec::AccelerationFeedback { gain };
+            }
+        }
+        Plant::new(&model).unwrap()
+    };
+    let base = tabulate_for_run(with_gain(0.0), &scenario.run).unwrap();
+    for gain in [0.0, -300.0, lo] {
+        let fresh = run_plant("fresh", &with_gain(gain), &scenario.run, None).unwrap();
+        let mut plant = base.clone();
+        plant.set_control_law(Some(Arc::new(ControllerSpec::AccelerationFeedback {
+            gain,
+        })));
+        let shortcut = run_plant("shortcut", &plant, &scenario.run, None).unwrap();
+        assert_eq!(
+            fresh.window.abrasion, shortcut.window.abrasion,
+            "gain {gain}"
+        );
+        assert_eq!(
+            fresh.summary.statistics, shortcut.summary.statistics,
+            "gain {gain}"
+        );
+    }
+}
