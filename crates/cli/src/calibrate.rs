@@ -32,8 +32,19 @@ pub fn run(
     family: &str,
     dir: &Path,
     evaluations: Option<usize>,
+    threads: Option<usize>,
     only_sensitivity: bool,
 ) -> Result<(), Failure> {
+    let threads = match threads {
+        Some(0) => {
+            return Err(Failure::input(anyhow!(
+                "--threads = 0 is out of range: expected at least 1"
+            )));
+        }
+        Some(n) => n,
+        // One per core.
+        None => 0,
+    };
     let Some((start_name, mut spec)) = recorded(family) else {
         return Err(Failure::input(anyhow!(
             "no recorded calibration for `{family}`: expected paper or extended"
@@ -61,7 +72,8 @@ pub fn run(
         } else {
             0
         };
-        let (base, rows) = sensitivity(&current, &run, &spec.keys, budget).map_err(Failure::run)?;
+        let (base, rows) =
+            sensitivity(&current, &run, &spec.keys, budget, threads).map_err(Failure::run)?;
         let f = |x: f64| {
             if x.is_nan() {
                 "-".to_string()
@@ -101,7 +113,7 @@ pub fn run(
     }
     let start = family_of(start_name)?;
     let bar = progress_bar(spec.evaluations as u64, &format!("calibrating {family}"));
-    let result = calibrate(&start, &run, &spec, &mut |n, _nf, _best| {
+    let result = calibrate(&start, &run, &spec, threads, &mut |n, _nf, _best| {
         bar.set_position(n as u64);
     })
     .map_err(Failure::run)?;

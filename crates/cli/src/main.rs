@@ -91,6 +91,11 @@ struct CalibrateArgs {
     /// Output directory (calibration.json or sensitivity.md).
     #[arg(short, long, value_name = "DIR")]
     out: PathBuf,
+    /// Worker threads sharing the seeds (or the sensitivity runs), each running E3 and E4
+    /// side by side; 1 runs everything on one thread [default: one per core]. The result is
+    /// the same for any number.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
 }
 
 #[derive(Debug, Args)]
@@ -254,7 +259,9 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Simulate(a) => simulate::run(&a),
         Command::Optimise(a) => optimise::run(&a.scenario, &a.out, a.evaluations),
         Command::Reproduce(a) => reproduce::run(&a.out, &a.families),
-        Command::Calibrate(a) => calibrate::run(&a.family, &a.out, a.evaluations, a.sensitivity),
+        Command::Calibrate(a) => {
+            calibrate::run(&a.family, &a.out, a.evaluations, a.threads, a.sensitivity)
+        }
         Command::Scenarios => list_scenarios(),
     }
 }

@@ -182,6 +182,46 @@ pub enum CalibrationError {
     /// The optimiser rejected its settings.
     #[error(transparent)]
     Mcs(#[from] railwear_mcs::McsError),
+    /// A worker thread stopped without a result (a bug: it panicked).
+    #[error("a calibration worker thread panicked")]
+    Worker,
+}
+
+/// The number of worker threads for `threads` (0: one per available core).
+fn worker_count(threads: usize) -> usize {
+    if threads > 0 {
+        threads
+    } else {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    }
+}
+
+/// `f` of every item, on up to `threads` threads (0: one per core), in the
+/// items' order. Each item is evaluated alone and the results are put back
+/// in order, so the result does not depend on the thread count. `None` if a
+/// worker panicked.
+fn parallel_map<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Option<Vec<R>> {
+    let workers = worker_count(threads).min(items.len()).max(1);
+    if workers == 1 {
+        return Some(items.iter().map(f).collect());
+    }
+    let chunk = items.len().div_ceil(workers);
+    let f = &f;
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = items
+            .chunks(chunk)
+            .map(|part| scope.spawn(move || part.iter().map(f).collect::<Vec<R>>()))
+            .collect();
+        let mut out = Vec::with_capacity(items.len());
+        for h in handles {
+            out.extend(h.join().ok()?);
+        }
+        Some(out)
+    })
 }
 
 fn mode<'a>(
@@ -364,18 +404,32 @@ fn run_model(model: &ModelSpec, run: &RunSpec) -> Result<RunOutput, SimError> {
 /// # Errors
 /// A model that does not build or a run that fails.
 pub fn margins(family: &Family, run: &RunSpec, e7_budget: usize) -> Result<Margins, SimError> {
+    margins_on(family, run, e7_budget, true)
+}
+
+/// [`margins`], with E3 and E4 side by side on two threads when
+/// `side_by_side` (the same result either way: each run is sequential and
+/// its own).
+fn margins_on(
+    family: &Family,
+    run: &RunSpec,
+    e7_budget: usize,
+    side_by_side: bool,
+) -> Result<Margins, SimError> {
     let e3_model = experiment(&family.model, 3, &family.device);
     let e4_model = experiment(&family.model, 4, &family.device);
-    // E3 and E4 are independent: run them on two threads (deterministic,
-    // each run is sequential and its own).
-    let (e3, e4) = std::thread::scope(|scope| {
-        let h = scope.spawn(|| run_model(&e3_model, run));
-        let e4 = run_model(&e4_model, run);
-        let e3 = h
-            .join()
-            .unwrap_or_else(|_| Err(SimError::Observer("calibration run panicked".to_string())));
-        (e3, e4)
-    });
+    let (e3, e4) = if side_by_side {
+        std::thread::scope(|scope| {
+            let h = scope.spawn(|| run_model(&e3_model, run));
+            let e4 = run_model(&e4_model, run);
+            let e3 = h.join().unwrap_or_else(|_| {
+                Err(SimError::Observer("calibration run panicked".to_string()))
+            });
+            (e3, e4)
+        })
+    } else {
+        (run_model(&e3_model, run), run_model(&e4_model, run))
+    };
     let (e3, e4) = (e3?, e4?);
     let plant = Plant::new(&e4_model)?;
     let modes = railwear_model::linearise(&plant).modes;
@@ -439,21 +493,31 @@ pub fn with_seed(family: &Family, seed: u64) -> Family {
 
 /// The element-wise worst [`margins`] over `seeds` (the family's own seed
 /// when `seeds` is empty); gain and reduction are those of the worst C5.
+/// With `threads` = 1 everything runs on the calling thread; otherwise the
+/// seeds are shared by `threads` workers (0: one per core), each running
+/// its E3 and E4 side by side. The result is the same, bit for bit, for any
+/// thread count.
 ///
 /// # Errors
-/// As [`margins`].
+/// As [`margins`], or [`CalibrationError::Worker`].
 pub fn worst_margins(
     family: &Family,
     run: &RunSpec,
     e7_budget: usize,
     seeds: &[u64],
-) -> Result<Margins, SimError> {
+    threads: usize,
+) -> Result<Margins, CalibrationError> {
+    let side_by_side = threads != 1;
     if seeds.is_empty() {
-        return margins(family, run, e7_budget);
+        return Ok(margins_on(family, run, e7_budget, side_by_side)?);
     }
+    let per_seed = parallel_map(seeds, threads, |&seed| {
+        margins_on(&with_seed(family, seed), run, e7_budget, side_by_side)
+    })
+    .ok_or(CalibrationError::Worker)?;
     let mut worst: Option<Margins> = None;
-    for &seed in seeds {
-        let m = margins(&with_seed(family, seed), run, e7_budget)?;
+    for m in per_seed {
+        let m = m?;
         worst = Some(match worst {
             None => m,
             Some(w) => {
@@ -543,7 +607,9 @@ pub fn penalty(spec: &CalibrationSpec, m: &Margins) -> f64 {
 }
 
 /// Calibrates `start` by MCS over `spec.keys` within their ranges;
-/// `progress(evaluations, budget, best)` after each.
+/// `progress(evaluations, budget, best)` after each. Each evaluation runs
+/// its seeds with `threads` as in [`worst_margins`]: the calibration is the
+/// same for any thread count.
 ///
 /// # Errors
 /// Unknown keys, keys that do not apply, or a starting point that fails.
@@ -551,6 +617,7 @@ pub fn calibrate(
     start: &Family,
     run: &RunSpec,
     spec: &CalibrationSpec,
+    threads: usize,
     progress: &mut dyn FnMut(usize, usize, f64),
 ) -> Result<Calibration, CalibrationError> {
     let params: Vec<Parameter> = spec
@@ -596,7 +663,7 @@ pub fn calibrate(
         for (p, v) in params.iter().zip(&values) {
             set(&mut f, p.key, *v)?;
         }
-        let m = worst_margins(&f, run, e7_budget, &spec.seeds)?;
+        let m = worst_margins(&f, run, e7_budget, &spec.seeds, threads)?;
         let pull: f64 = u.iter().zip(&u0).map(|(a, b)| (a - b) * (a - b)).sum();
         Ok(CalibrationPoint {
             values,
@@ -655,7 +722,8 @@ pub struct SensitivityRow {
 
 /// The sensitivity of the claims' margins to each of `keys` around
 /// `family` (one seed: the family's own; E7 with `e7_budget` simulations,
-/// none if 0).
+/// none if 0). Threads as in [`worst_margins`]; the table is the same for
+/// any thread count.
 ///
 /// # Errors
 /// Unknown keys, or a run that fails.
@@ -664,20 +732,43 @@ pub fn sensitivity(
     run: &RunSpec,
     keys: &[String],
     e7_budget: usize,
+    threads: usize,
 ) -> Result<(Margins, Vec<SensitivityRow>), CalibrationError> {
-    let base = margins(family, run, e7_budget)?;
-    let mut rows = Vec::with_capacity(keys.len());
+    // Every moved family first (so that a bad key fails before any run),
+    // then all runs on the worker threads, in a fixed order.
+    let mut moved: Vec<(f64, Family)> = vec![(f64::NAN, family.clone())];
+    let mut values = Vec::with_capacity(keys.len());
     for key in keys {
         let p = parameter(key).ok_or_else(|| CalibrationError::UnknownParameter(key.clone()))?;
         let value = get(family, key)?;
         let step = 0.1 * (p.upper - p.lower);
-        let at = |v: f64| -> Result<(f64, Margins), CalibrationError> {
+        for v in [(value - step).max(p.lower), (value + step).min(p.upper)] {
             let mut f = family.clone();
             set(&mut f, key, v)?;
-            Ok((v, margins(&f, run, e7_budget)?))
-        };
-        let down = at((value - step).max(p.lower))?;
-        let up = at((value + step).min(p.upper))?;
+            moved.push((v, f));
+        }
+        values.push(value);
+    }
+    let side_by_side = threads != 1;
+    let results = parallel_map(&moved, threads, |(_, f)| {
+        margins_on(f, run, e7_budget, side_by_side)
+    })
+    .ok_or(CalibrationError::Worker)?;
+    let mut results = moved
+        .iter()
+        .zip(results)
+        .map(|((v, _), m)| m.map(|m| (*v, m)));
+    let mut next = || {
+        results
+            .next()
+            .ok_or(CalibrationError::Worker)?
+            .map_err(CalibrationError::from)
+    };
+    let base = next()?.1;
+    let mut rows = Vec::with_capacity(keys.len());
+    for (key, value) in keys.iter().zip(values) {
+        let down = next()?;
+        let up = next()?;
         rows.push(SensitivityRow {
             key: key.clone(),
             value,
