@@ -743,6 +743,33 @@ fn clap_usage_errors_are_one_line_too() {
     assert!(help.contains("--integrator"), "{help}");
 }
 
+/// `calibrate`'s own bad values: one line naming the flag and the valid
+/// range, exit 2, nothing written (the checks come before any run).
+#[test]
+fn calibrate_bad_flags_are_one_line() {
+    let dir = TempDir::new("calibrate");
+    for (args, says) in [
+        (
+            &["--family", "paper", "--threads", "0"][..],
+            "--threads = 0",
+        ),
+        (
+            &["--family", "paper", "--evaluations", "0"][..],
+            "--evaluations = 0",
+        ),
+        (&["--family", "nope"][..], "`nope`"),
+    ] {
+        let mut all = vec!["calibrate", "--out", "cal"];
+        all.extend_from_slice(args);
+        let o = railwear(dir.path(), &all);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+        assert_eq!(e.lines().count(), 1, "{args:?}: {e}");
+        assert!(e.contains(says), "{args:?}: {e}");
+        assert!(dir.listing().is_empty(), "{args:?}");
+    }
+}
+
 #[test]
 fn a_closed_stdout_is_not_a_panic() {
     use std::process::Stdio;
