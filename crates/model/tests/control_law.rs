@@ -64,6 +64,24 @@ fn states(plant: &Plant) -> Vec<(f64, Vec<f64>)> {
     out
 }
 
+/// `a` and `b` have the same right-hand side, bit for bit, at every state of
+/// [`states`]; and the same analytic Jacobian when `jacobian`.
+fn assert_same(a: &Plant, b: &Plant, jacobian: bool, context: &str) {
+    let n = a.dim();
+    for (t, y) in states(a) {
+        let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
+        a.rhs(t, &y, &mut fa).unwrap();
+        b.rhs(t, &y, &mut fb).unwrap();
+        assert_eq!(fa, fb, "{context}, t {t}");
+        if jacobian {
+            let (mut ja, mut jb) = (vec![0.0; n * n], vec![0.0; n * n]);
+            a.jacobian(t, &y, &mut ja).unwrap();
+            b.jacobian(t, &y, &mut jb).unwrap();
+            assert_eq!(ja, jb, "{context}, t {t}");
+        }
+    }
+}
+
 fn plant_with(law: ControllerSpec) -> Plant {
     let mut spec = presets::paper();
     spec.install_device(0, DeviceSpec::estimate(law)).unwrap();
@@ -79,17 +97,7 @@ fn user_law_matches_the_built_in_law_exactly() {
         let built_in = plant_with(ControllerSpec::AccelerationFeedback { gain });
         let mut user = plant_with(ControllerSpec::ConstantCurrent { current: 0.0 });
         user.set_control_law(Some(Arc::new(MyAccelerationFeedback { gain })));
-        let n = built_in.dim();
-        for (t, y) in states(&built_in) {
-            let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
-            built_in.rhs(t, &y, &mut fa).unwrap();
-            user.rhs(t, &y, &mut fb).unwrap();
-            assert_eq!(fa, fb, "gain {gain}, t {t}");
-            let (mut ja, mut jb) = (vec![0.0; n * n], vec![0.0; n * n]);
-            built_in.jacobian(t, &y, &mut ja).unwrap();
-            user.jacobian(t, &y, &mut jb).unwrap();
-            assert_eq!(ja, jb, "gain {gain}, t {t}");
-        }
+        assert_same(&built_in, &user, true, &format!("gain {gain}"));
     }
 }
 
@@ -101,13 +109,7 @@ fn built_in_spec_as_a_law_changes_nothing() {
     let built_in = plant_with(law);
     let mut user = plant_with(ControllerSpec::ConstantCurrent { current: 0.0 });
     user.set_control_law(Some(Arc::new(law)));
-    let n = built_in.dim();
-    for (t, y) in states(&built_in) {
-        let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
-        built_in.rhs(t, &y, &mut fa).unwrap();
-        user.rhs(t, &y, &mut fb).unwrap();
-        assert_eq!(fa, fb, "t {t}");
-    }
+    assert_same(&built_in, &user, false, "skyhook");
 }
 
 /// A demand outside [0, i_max], or not finite, is clamped by the plant and
@@ -122,17 +124,7 @@ fn out_of_range_demands_are_clamped() {
         });
         let mut user = plant_with(ControllerSpec::ConstantCurrent { current: 0.0 });
         user.set_control_law(Some(Arc::new(Unreasonable(asked))));
-        let n = reference.dim();
-        for (t, y) in states(&reference) {
-            let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
-            reference.rhs(t, &y, &mut fa).unwrap();
-            user.rhs(t, &y, &mut fb).unwrap();
-            assert_eq!(fa, fb, "asked {asked}, t {t}");
-            let (mut ja, mut jb) = (vec![0.0; n * n], vec![0.0; n * n]);
-            reference.jacobian(t, &y, &mut ja).unwrap();
-            user.jacobian(t, &y, &mut jb).unwrap();
-            assert_eq!(ja, jb, "asked {asked}, t {t}");
-        }
+        assert_same(&reference, &user, true, &format!("asked {asked}"));
     }
 }
 
@@ -143,11 +135,5 @@ fn none_restores_the_spec_law() {
     let reference = plant.clone();
     plant.set_control_law(Some(Arc::new(Unreasonable(1e6))));
     plant.set_control_law(None);
-    let n = plant.dim();
-    for (t, y) in states(&plant) {
-        let (mut fa, mut fb) = (vec![0.0; n], vec![0.0; n]);
-        reference.rhs(t, &y, &mut fa).unwrap();
-        plant.rhs(t, &y, &mut fb).unwrap();
-        assert_eq!(fa, fb);
-    }
+    assert_same(&reference, &plant, true, "law removed");
 }
