@@ -9,7 +9,6 @@ mod common;
 use common::{Draw, FixedScheme, Spectral, Stretch, draws, fixed_step_bound};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
-use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
 use railwear_methods::Method;
 use railwear_ode::{Integrator, solve_at};
 use railwear_validation::{LinearSystem, scaled_max_error};
@@ -277,16 +276,7 @@ proptest! {
 #[test]
 #[ignore = "measurement, prints the distribution of the ratios"]
 fn measure_ratios() {
-    let cases = std::env::var("MEASURE_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1000);
-    let config = ProptestConfig {
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    };
-    let mut runner =
-        TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha));
+    let (cases, mut runner) = common::measurement_runner();
     let strategy = draws(8);
     let mut ratios: Vec<Vec<f64>> = vec![Vec::new(); Method::ALL.len()];
     for _ in 0..cases {

@@ -32,6 +32,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Complex, DMatrix, DVector};
 use proptest::prelude::*;
+use proptest::test_runner::{RngAlgorithm, TestRng, TestRunner};
 use railwear_methods::Method;
 use railwear_ode::Options;
 use railwear_validation::LinearSystem;
@@ -393,4 +394,21 @@ pub fn fixed_options(h: f64) -> Options {
     Options::default()
         .with_tolerances(1e-10, 1e-12)
         .with_fixed_step(h)
+}
+
+/// For the `#[ignore]`d measurements: the number of draws (`MEASURE_CASES`,
+/// default 1000) and a deterministic proptest runner (ChaCha, no failure
+/// persistence), so that a measurement can be repeated exactly.
+#[allow(dead_code)] // used by the measurement tests only
+pub fn measurement_runner() -> (usize, TestRunner) {
+    let cases = std::env::var("MEASURE_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let config = ProptestConfig {
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    };
+    let runner = TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha));
+    (cases, runner)
 }

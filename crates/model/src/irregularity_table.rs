@@ -380,9 +380,10 @@ fn error_bound(h: &Harmonics, dx: f64) -> (f64, f64) {
     (e_h, e_d)
 }
 
-/// The largest spacing whose bounds meet [`DESIGN_TOLERANCE`], at most the
-/// range's length and `2 A_MAX / Omega_max`.
-fn design_spacing(h: &Harmonics, length: f64) -> f64 {
+/// The amplitude scales `(a_h, a_d)` = `(sqrt(sum A_k^2),
+/// sqrt(sum (A_k Omega_k)^2))` of `h` \[m\] and `dh/dxi` \[-\], the
+/// references of [`DESIGN_TOLERANCE`].
+fn amplitude_scales(h: &Harmonics) -> (f64, f64) {
     let a_h = h.amplitude.iter().map(|a| a * a).sum::<f64>().sqrt();
     let a_d = h
         .amplitude
@@ -391,6 +392,13 @@ fn design_spacing(h: &Harmonics, length: f64) -> f64 {
         .map(|(a, w)| (a * w) * (a * w))
         .sum::<f64>()
         .sqrt();
+    (a_h, a_d)
+}
+
+/// The largest spacing whose bounds meet [`DESIGN_TOLERANCE`], at most the
+/// range's length and `2 A_MAX / Omega_max`.
+fn design_spacing(h: &Harmonics, length: f64) -> f64 {
+    let (a_h, a_d) = amplitude_scales(h);
     let w_max = max_wavenumber(h);
     let (f_h, f_d) = tail_factors(A_MAX);
     let s = moment(h);
@@ -607,13 +615,7 @@ mod tests {
     fn paper_spectrum_table_matches_the_direct_sum() {
         for (seed, lo, hi) in [(1, 0.0, 10.0), (7, -0.5, 7.0)] {
             let h = spectrum(0.01, 10.0, seed);
-            let a_d = h
-                .amplitude
-                .iter()
-                .zip(&h.wavenumber)
-                .map(|(a, w)| (a * w) * (a * w))
-                .sum::<f64>()
-                .sqrt();
+            let (_, a_d) = amplitude_scales(&h);
             let table = HarmonicTable::new(h, lo, hi).unwrap();
             assert!(table.error_bound().1 <= DESIGN_TOLERANCE * a_d * (1.0 + 1e-9));
             let xs = samples(&table, 60_000, seed);
