@@ -3,6 +3,8 @@
 
 use thiserror::Error;
 
+use crate::SparsityPattern;
+
 /// Why a right-hand side (or Jacobian) evaluation failed.
 ///
 /// Every variant is treated as *recoverable* by the adaptive integrators: they
@@ -43,8 +45,12 @@ pub enum RhsError {
 /// discontinuities need not implement it.
 ///
 /// # Jacobian layout
-/// Jacobians are dense and **column-major**: `jac[i + j * n] = df_i / dy_j`,
+/// Dense Jacobians are **column-major**: `jac[i + j * n] = df_i / dy_j`,
 /// the layout of faer's column-major matrices and of SUNDIALS' dense matrix.
+/// A large system may instead (or also) declare a sparse pattern
+/// ([`jacobian_pattern`](Self::jacobian_pattern), compressed sparse column)
+/// and fill its values ([`sparse_jacobian`](Self::sparse_jacobian)); see the
+/// [`sparsity`](crate::sparsity) module.
 pub trait OdeSystem {
     /// Dimension `n` of the state vector.
     fn dim(&self) -> usize;
@@ -79,6 +85,42 @@ pub trait OdeSystem {
         let _ = (t, y, jac);
         Err(RhsError::NoJacobian)
     }
+
+    /// A key naming the Jacobian's sparsity pattern in force at `t`
+    /// (right-continuous, like [`rhs`](Self::rhs)). It may change only at a
+    /// declared stop time; an integrator calls
+    /// [`jacobian_pattern`](Self::jacobian_pattern) again (and re-analyses
+    /// its sparse factorisation) only when the key differs from the one it
+    /// analysed. Default: 0 (one pattern for all times).
+    fn jacobian_pattern_key(&self, t: f64) -> u64 {
+        let _ = t;
+        0
+    }
+
+    /// The sparsity pattern of `df/dy` in force at `t`, or `None` for a
+    /// system that only knows its Jacobian densely (the default). A system
+    /// with a pattern but without [`sparse_jacobian`](Self::sparse_jacobian)
+    /// still lets an integrator difference the Jacobian column group by
+    /// column group (column colouring).
+    fn jacobian_pattern(&self, t: f64) -> Option<SparsityPattern> {
+        let _ = t;
+        None
+    }
+
+    /// Whether [`sparse_jacobian`](Self::sparse_jacobian) is implemented.
+    fn has_sparse_jacobian(&self) -> bool {
+        false
+    }
+
+    /// Writes the analytic Jacobian's values at `(t, y)` in the order of the
+    /// pattern in force at `t` (`values.len()` is its number of non-zeros).
+    ///
+    /// # Errors
+    /// [`RhsError::NoJacobian`] by default.
+    fn sparse_jacobian(&self, t: f64, y: &[f64], values: &mut [f64]) -> Result<(), RhsError> {
+        let _ = (t, y, values);
+        Err(RhsError::NoJacobian)
+    }
 }
 
 impl<S: OdeSystem + ?Sized> OdeSystem for &S {
@@ -96,6 +138,18 @@ impl<S: OdeSystem + ?Sized> OdeSystem for &S {
     }
     fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) -> Result<(), RhsError> {
         (**self).jacobian(t, y, jac)
+    }
+    fn jacobian_pattern_key(&self, t: f64) -> u64 {
+        (**self).jacobian_pattern_key(t)
+    }
+    fn jacobian_pattern(&self, t: f64) -> Option<SparsityPattern> {
+        (**self).jacobian_pattern(t)
+    }
+    fn has_sparse_jacobian(&self) -> bool {
+        (**self).has_sparse_jacobian()
+    }
+    fn sparse_jacobian(&self, t: f64, y: &[f64], values: &mut [f64]) -> Result<(), RhsError> {
+        (**self).sparse_jacobian(t, y, values)
     }
 }
 
