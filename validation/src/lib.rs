@@ -8,17 +8,21 @@
 //! | [`LinearSystem`] | stiff and oscillatory spectra (property tests) | matrix exponential |
 //! | [`PiecewiseForcing`] | stop times at discontinuities | matrix exponential per piece |
 //! | [`Rober`], [`VanDerPol`] | stiff integrators | Test Set for IVP Solvers (Mazzia, Magherini, Bari) |
+//! | [`Brusselator1d`] | band, sparse direct and Krylov solvers on 2 000 stiff states | none (solvers cross-checked); Hairer and Wanner II, BRUSS |
+//! | [`MovingCoupling`] | a Jacobian pattern that changes at stop times | matrix exponential per piece |
 //! | [`TorsionalCreep`] | the benchmark stand-in for the plant's 300 Hz torsion | none (cross-checked) |
 
 mod linear;
 mod oscillator;
 mod piecewise;
+mod sparse;
 mod stiff;
 mod torsion;
 
 pub use linear::{LinearSystem, LinearSystemError, TwoDofLinear};
 pub use oscillator::ForcedOscillator;
 pub use piecewise::PiecewiseForcing;
+pub use sparse::{Brusselator1d, MovingCoupling};
 pub use stiff::{Rober, VanDerPol};
 pub use torsion::TorsionalCreep;
 

@@ -1,11 +1,12 @@
 //! The C callbacks CVODE calls (right-hand side, Jacobian, error handler) and
 //! the per-call context they reach the Rust system through.
 //!
-//! CVODE stores one user-data pointer. For the duration of each call into
-//! CVODE that may evaluate `f` (only `CVode` itself), it points at a
-//! [`CallContext`] on the caller's stack, which borrows the system and
-//! records what went wrong; before and after the call it is null, so the
-//! system is borrowed only while CVODE runs.
+//! CVODE stores one user-data pointer, set once to the handle's
+//! [`ContextSlot`]. For the duration of each call into CVODE that may
+//! evaluate `f` (only `CVode` itself), the slot points at a [`CallContext`]
+//! on the caller's stack, which borrows the system and records what went
+//! wrong; before and after the call it is null, so the system is borrowed
+//! only while CVODE runs.
 //!
 //! The callbacks registered with CVODE are not generic: the context carries
 //! the system as an erased pointer together with functions monomorphised for
@@ -20,6 +21,9 @@ use std::marker::PhantomData;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use railwear_ode::{Branch, OdeSystem, RhsError, eval_rhs};
+
+use crate::linear_solver::LinearWork;
+use crate::sparse_callbacks::SparseFns;
 use sundials_sys::{
     N_VGetArrayPointer, N_VGetLength, N_Vector, SUNDenseMatrix_Data, SUNDenseMatrix_LData,
     SUNMatrix,
@@ -27,9 +31,9 @@ use sundials_sys::{
 
 /// What a callback returns to CVODE: 0 success, > 0 recoverable (CVODE
 /// retries with a smaller step), < 0 unrecoverable.
-const SUCCESS: c_int = 0;
-const RECOVERABLE: c_int = 1;
-const UNRECOVERABLE: c_int = -1;
+pub(crate) const SUCCESS: c_int = 0;
+pub(crate) const RECOVERABLE: c_int = 1;
+pub(crate) const UNRECOVERABLE: c_int = -1;
 
 /// How one evaluation of the system ended.
 #[derive(Debug)]
@@ -42,7 +46,7 @@ pub(crate) enum Outcome {
     Panicked(String),
 }
 
-fn panic_text(what: &str, payload: &(dyn Any + Send)) -> String {
+pub(crate) fn panic_text(what: &str, payload: &(dyn Any + Send)) -> String {
     let message = payload
         .downcast_ref::<&str>()
         .copied()
@@ -102,7 +106,7 @@ pub(crate) struct CallRecord {
 }
 
 type RhsFn = unsafe fn(*const c_void, Branch, f64, &[f64], &mut [f64]) -> Outcome;
-type JacFn = unsafe fn(*const c_void, f64, &[f64], &mut [f64]) -> Outcome;
+pub(crate) type JacFn = unsafe fn(*const c_void, f64, &[f64], &mut [f64]) -> Outcome;
 
 /// # Safety
 /// `system` must point at a live `&S`.
@@ -137,8 +141,14 @@ pub(crate) struct CallContext<'a> {
     /// Points at a `&S` that lives at least as long as `'a`.
     system: *const c_void,
     rhs: RhsFn,
-    jacobian: JacFn,
-    n: usize,
+    pub(crate) jacobian: JacFn,
+    /// [`OdeSystem::sparse_jacobian`] and [`OdeSystem::jacobian_pattern_key`]
+    /// of the same `S`, for the band, KLU and GMRES callbacks.
+    pub(crate) sparse: SparseFns,
+    /// The band/KLU/GMRES workspace of the running handle (null for dense),
+    /// set by [`Handle::run`](crate::handle::Handle::run).
+    pub(crate) linear: *mut LinearWork,
+    pub(crate) n: usize,
     /// Evaluate the left branch at `t >= left_from` (the armed stop time when
     /// it is a discontinuity; infinity otherwise).
     left_from: f64,
@@ -155,6 +165,8 @@ impl<'a> CallContext<'a> {
             system: std::ptr::from_ref::<&S>(system).cast(),
             rhs: rhs_of::<S>,
             jacobian: jacobian_of::<S>,
+            sparse: SparseFns::of::<S>(),
+            linear: std::ptr::null_mut(),
             n,
             left_from,
             record: CallRecord::default(),
@@ -162,7 +174,12 @@ impl<'a> CallContext<'a> {
         }
     }
 
-    fn finish(&mut self, outcome: Outcome, jacobian: bool) -> c_int {
+    /// The erased system, for the functions in [`SparseFns`] and `jacobian`.
+    pub(crate) fn system(&self) -> *const c_void {
+        self.system
+    }
+
+    pub(crate) fn finish(&mut self, outcome: Outcome, jacobian: bool) -> c_int {
         match outcome {
             Outcome::Done => {
                 if jacobian {
@@ -185,7 +202,7 @@ impl<'a> CallContext<'a> {
         }
     }
 
-    fn invalid(&mut self, what: &str) -> c_int {
+    pub(crate) fn invalid(&mut self, what: &str) -> c_int {
         self.record.rhs_failure = Some(RhsError::Failed(format!(
             "CVODE passed an invalid {what} to the callback"
         )));
@@ -193,12 +210,45 @@ impl<'a> CallContext<'a> {
     }
 }
 
+/// The one user-data pointer CVODE is given, once, at creation: a slot that
+/// holds the [`CallContext`] of the running `CVode` call (null outside
+/// one). CVODE copies its user-data pointer into the linear solver's
+/// callback data when the solver is initialised or attached (the Jacobian
+/// and Jacobian-times-vector data at the first `CVode` call after an
+/// init, the preconditioner's at `CVodeSetLinearSolver`), so handing it a
+/// new pointer per call would leave those copies stale; the slot's address
+/// never changes.
+#[derive(Debug)]
+pub(crate) struct ContextSlot {
+    /// The running call's `CallContext`, or null.
+    pub current: *mut c_void,
+}
+
+/// The [`CallContext`] of the running call, from the user data CVODE passes.
+///
+/// # Safety
+/// `user_data` must be null or the handle's [`ContextSlot`], whose
+/// `current` is null or the `CallContext` of the running `CVode` call, not
+/// accessed elsewhere until `CVode` returns.
+pub(crate) unsafe fn context<'a>(user_data: *mut c_void) -> Option<&'a mut CallContext<'a>> {
+    if user_data.is_null() {
+        return None;
+    }
+    // SAFETY: guaranteed by the caller.
+    let current = unsafe { (*user_data.cast::<ContextSlot>()).current };
+    if current.is_null() {
+        return None;
+    }
+    // SAFETY: guaranteed by the caller.
+    Some(unsafe { &mut *current.cast::<CallContext<'a>>() })
+}
+
 /// The data of serial vector `v` as a slice of length `n`, or `None` when
 /// `v` is null, has no data or another length.
 ///
 /// # Safety
 /// `v` must be null or a valid serial `N_Vector`.
-unsafe fn vector_data(v: N_Vector, n: usize) -> Option<*mut f64> {
+pub(crate) unsafe fn vector_data(v: N_Vector, n: usize) -> Option<*mut f64> {
     if v.is_null() {
         return None;
     }
@@ -210,8 +260,9 @@ unsafe fn vector_data(v: N_Vector, n: usize) -> Option<*mut f64> {
 /// CVODE's right-hand side: `ydot = f(t, y)`.
 ///
 /// # Safety
-/// Called by CVODE only, with `user_data` null or the [`CallContext`] set by
-/// [`Handle::run`](crate::handle::Handle::run) for this call, and serial
+/// Called by CVODE only, with `user_data` null or the handle's
+/// [`ContextSlot`] filled by [`Handle::run`](crate::handle::Handle::run)
+/// for this call, and serial
 /// vectors of the problem's length.
 pub(crate) unsafe extern "C" fn rhs_trampoline(
     t: f64,
@@ -219,12 +270,10 @@ pub(crate) unsafe extern "C" fn rhs_trampoline(
     ydot: N_Vector,
     user_data: *mut c_void,
 ) -> c_int {
-    if user_data.is_null() {
+    // SAFETY: user_data is the handle's context slot (see Handle::run).
+    let Some(ctx) = (unsafe { context(user_data) }) else {
         return UNRECOVERABLE;
-    }
-    // SAFETY: user_data is the CallContext of the running CVode call (see
-    // Handle::run); nothing else accesses it until CVode returns.
-    let ctx = unsafe { &mut *user_data.cast::<CallContext<'_>>() };
+    };
     let n = ctx.n;
     // SAFETY: CVODE passes valid serial vectors cloned from ours.
     let (Some(yp), Some(fp)) = (unsafe { vector_data(y, n) }, unsafe {
@@ -271,11 +320,10 @@ pub(crate) unsafe extern "C" fn jacobian_trampoline(
     _tmp2: N_Vector,
     _tmp3: N_Vector,
 ) -> c_int {
-    if user_data.is_null() {
-        return UNRECOVERABLE;
-    }
     // SAFETY: as in rhs_trampoline.
-    let ctx = unsafe { &mut *user_data.cast::<CallContext<'_>>() };
+    let Some(ctx) = (unsafe { context(user_data) }) else {
+        return UNRECOVERABLE;
+    };
     let n = ctx.n;
     // SAFETY: CVODE passes a valid serial vector cloned from ours.
     let Some(yp) = (unsafe { vector_data(y, n) }) else {

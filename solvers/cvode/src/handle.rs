@@ -1,6 +1,6 @@
 //! Ownership of the SUNDIALS objects behind one [`Cvode`](crate::Cvode): the
-//! context, the CVODE memory, the vectors, the dense matrix and its linear
-//! solver. Every call into SUNDIALS is here, each checked and mapped to an
+//! context, the CVODE memory, the vectors, and the linear solver's objects
+//! ([`LinearParts`]). Every call into SUNDIALS is here, each checked and mapped to an
 //! [`OdeError`].
 
 use std::ffi::{CStr, c_int, c_long, c_void};
@@ -12,17 +12,18 @@ use sundials_sys::{
     CVodeGetNumErrTestFails, CVodeGetNumJacEvals, CVodeGetNumLinRhsEvals, CVodeGetNumLinSolvSetups,
     CVodeGetNumNonlinSolvConvFails, CVodeGetNumNonlinSolvIters, CVodeGetNumRhsEvals,
     CVodeGetNumSteps, CVodeGetReturnFlagName, CVodeInit, CVodeReInit, CVodeSStolerances,
-    CVodeSVtolerances, CVodeSetErrHandlerFn, CVodeSetInitStep, CVodeSetJacFn, CVodeSetLinearSolver,
-    CVodeSetMaxOrd, CVodeSetMaxStep, CVodeSetMinStep, CVodeSetStabLimDet, CVodeSetStopTime,
-    CVodeSetUserData, N_VDestroy, N_VGetArrayPointer, N_VNew_Serial, N_Vector, SUNContext,
-    SUNContext_Create, SUNContext_Free, SUNDenseMatrix, SUNLinSol_Dense, SUNLinSolFree,
-    SUNLinearSolver, SUNMatDestroy, SUNMatrix, free,
+    CVodeSVtolerances, CVodeSetErrHandlerFn, CVodeSetInitStep, CVodeSetJacFn, CVodeSetMaxOrd,
+    CVodeSetMaxStep, CVodeSetMinStep, CVodeSetStabLimDet, CVodeSetStopTime, CVodeSetUserData,
+    N_VDestroy, N_VGetArrayPointer, N_VNew_Serial, N_Vector, SUNContext, SUNContext_Create,
+    SUNContext_Free, free,
 };
 
 use crate::CvodeSettings;
 use crate::callbacks::{
-    CallContext, MessageLog, error_handler, jacobian_trampoline, rhs_trampoline,
+    CallContext, ContextSlot, MessageLog, error_handler, jacobian_trampoline, rhs_trampoline,
 };
+use crate::linear_solver::LinearPlan;
+use crate::parts::{LinearCounters, LinearParts};
 
 /// The name CVODE gives a return code (`CVodeGetReturnFlagName`).
 pub(crate) fn flag_name(flag: c_int) -> String {
@@ -77,6 +78,8 @@ pub(crate) struct Counters {
     pub setups: u64,
     pub jacobian_evaluations: u64,
     pub jacobian_rhs_evaluations: u64,
+    /// The iterative solver's counters and the wrapper's own Jacobians.
+    pub linear: LinearCounters,
 }
 
 impl Counters {
@@ -90,6 +93,15 @@ impl Counters {
         self.setups += other.setups;
         self.jacobian_evaluations += other.jacobian_evaluations;
         self.jacobian_rhs_evaluations += other.jacobian_rhs_evaluations;
+        let (a, b) = (&mut self.linear, &other.linear);
+        a.linear_iterations += b.linear_iterations;
+        a.linear_convergence_failures += b.linear_convergence_failures;
+        a.preconditioner_evaluations += b.preconditioner_evaluations;
+        a.preconditioner_solves += b.preconditioner_solves;
+        a.jacobian_times_setups += b.jacobian_times_setups;
+        a.jacobian_times_vectors += b.jacobian_times_vectors;
+        a.preconditioner_rhs_evaluations += b.preconditioner_rhs_evaluations;
+        a.own_jacobian_evaluations += b.own_jacobian_evaluations;
     }
 }
 
@@ -102,10 +114,12 @@ pub(crate) struct Handle {
     y: N_Vector,
     /// Output of `CVodeGetDky`.
     dense: N_Vector,
-    matrix: SUNMatrix,
-    solver: SUNLinearSolver,
+    /// The linear solver's matrix, solver and workspace.
+    linear: Option<LinearParts>,
     /// The error handler's data, from `Box::into_raw`; freed after CVODE.
     log: *mut MessageLog,
+    /// CVODE's user data, from `Box::into_raw`; freed after CVODE.
+    slot: *mut ContextSlot,
     n: usize,
     analytic_jacobian: bool,
 }
@@ -120,12 +134,7 @@ impl Drop for Handle {
             if !self.memory.is_null() {
                 CVodeFree(&raw mut self.memory);
             }
-            if !self.solver.is_null() {
-                SUNLinSolFree(self.solver);
-            }
-            if !self.matrix.is_null() {
-                SUNMatDestroy(self.matrix);
-            }
+            drop(self.linear.take());
             if !self.y.is_null() {
                 N_VDestroy(self.y);
             }
@@ -137,6 +146,9 @@ impl Drop for Handle {
             }
             if !self.log.is_null() {
                 drop(Box::from_raw(self.log));
+            }
+            if !self.slot.is_null() {
+                drop(Box::from_raw(self.slot));
             }
         }
     }
@@ -195,6 +207,7 @@ impl Handle {
         y0: &[f64],
         options: &Options,
         settings: &CvodeSettings,
+        plan: &LinearPlan,
     ) -> Result<Self, OdeError> {
         let n = y0.len();
         let mut h = Self {
@@ -202,14 +215,14 @@ impl Handle {
             memory: ptr::null_mut(),
             y: ptr::null_mut(),
             dense: ptr::null_mut(),
-            matrix: ptr::null_mut(),
-            solver: ptr::null_mut(),
+            linear: None,
             log: Box::into_raw(Box::default()),
+            slot: Box::into_raw(Box::new(ContextSlot {
+                current: ptr::null_mut(),
+            })),
             n,
             analytic_jacobian: false,
         };
-        let len =
-            i64::try_from(n).map_err(|_| sundials_error("SUNDenseMatrix", CV_MEM_FAIL, t0))?;
         // SAFETY: each object is created in the context created first and
         // stored in `h` at once, so that Drop frees it if a later step fails;
         // every routine is called with the pointers it was created for.
@@ -224,6 +237,11 @@ impl Handle {
             check(
                 "CVodeSetErrHandlerFn",
                 CVodeSetErrHandlerFn(h.memory, Some(error_handler), h.log.cast()),
+                t0,
+            )?;
+            check(
+                "CVodeSetUserData",
+                CVodeSetUserData(h.memory, h.slot.cast()),
                 t0,
             )?;
             h.y = new_vector(h.context, n, Some(y0), t0)?;
@@ -247,17 +265,10 @@ impl Handle {
                     check("CVodeSVtolerances", flag, t0)?;
                 }
             }
-            h.matrix = not_null("SUNDenseMatrix", SUNDenseMatrix(len, len, h.context), t0)?;
-            h.solver = not_null(
-                "SUNLinSol_Dense",
-                SUNLinSol_Dense(h.y, h.matrix, h.context),
-                t0,
-            )?;
-            check(
-                "CVodeSetLinearSolver",
-                CVodeSetLinearSolver(h.memory, h.solver, h.matrix),
-                t0,
-            )?;
+            let parts = h
+                .linear
+                .insert(LinearParts::build(plan, n, h.y, h.context, t0)?);
+            parts.attach(h.memory, t0)?;
             let order = c_int::try_from(settings.max_order).unwrap_or(c_int::MAX);
             check("CVodeSetMaxOrd", CVodeSetMaxOrd(h.memory, order), t0)?;
             check(
@@ -303,6 +314,9 @@ impl Handle {
                 got: y0.len(),
             });
         }
+        if let Some(parts) = self.linear.as_mut() {
+            parts.restart();
+        }
         // SAFETY: `y` is our serial vector of length n; memory is valid.
         unsafe {
             copy_into_vector(self.y, y0);
@@ -315,7 +329,12 @@ impl Handle {
     ///
     /// # Errors
     /// [`OdeError::Sundials`].
+    /// The band, KLU and GMRES solvers register their callbacks once, for
+    /// the system they were set up for; this applies to the dense one only.
     pub(crate) fn use_analytic_jacobian(&mut self, on: bool, t: f64) -> Result<(), OdeError> {
+        if !self.linear.as_ref().is_some_and(LinearParts::is_dense) {
+            return Ok(());
+        }
         if on == self.analytic_jacobian {
             return Ok(());
         }
@@ -353,18 +372,18 @@ impl Handle {
         itask: c_int,
     ) -> (c_int, f64) {
         let mut tret = f64::NAN;
-        // SAFETY: the user-data pointer refers to `context`, which outlives
-        // this call and is not touched from Rust until CVode returns; it is
-        // reset to null before returning, so CVODE never holds it past the
-        // borrow. `y` is our vector of length n.
+        context.linear = self
+            .linear
+            .as_mut()
+            .map_or(ptr::null_mut(), LinearParts::work_ptr);
+        // SAFETY: the slot (CVODE's user data) points at `context`, which
+        // outlives this call and is not touched from Rust until CVode
+        // returns; it is reset to null before returning, so the callbacks
+        // never see it past the borrow. `y` is our vector of length n.
         unsafe {
-            let data = std::ptr::from_mut(context).cast::<c_void>();
-            let set = CVodeSetUserData(self.memory, data);
-            if set < 0 {
-                return (set, tret);
-            }
+            (*self.slot).current = std::ptr::from_mut(context).cast::<c_void>();
             let flag = CVode(self.memory, tout, self.y, &raw mut tret, itask);
-            CVodeSetUserData(self.memory, ptr::null_mut());
+            (*self.slot).current = ptr::null_mut();
             (flag, tret)
         }
     }
@@ -429,7 +448,51 @@ impl Handle {
             setups: read(CVodeGetNumLinSolvSetups),
             jacobian_evaluations: read(CVodeGetNumJacEvals),
             jacobian_rhs_evaluations: read(CVodeGetNumLinRhsEvals),
+            // SAFETY: memory is valid and the parts are attached to it.
+            linear: self
+                .linear
+                .as_ref()
+                .map(|p| unsafe { p.counters(self.memory) })
+                .unwrap_or_default(),
         }
+    }
+
+    /// The linear solver's plan in force.
+    pub(crate) fn linear_plan(&self) -> Option<&LinearPlan> {
+        self.linear.as_ref().map(LinearParts::plan)
+    }
+
+    /// The pattern key the linear solver is set up for.
+    pub(crate) fn linear_key(&self) -> Option<u64> {
+        self.linear.as_ref().map(LinearParts::key)
+    }
+
+    /// Switches the linear solver to `plan` (after a restart, or at init
+    /// with another system): in place when the SUNDIALS objects can stay,
+    /// otherwise by building new ones, attaching them (which detaches the
+    /// old ones from CVODE) and freeing the old ones.
+    ///
+    /// # Errors
+    /// [`OdeError::Sundials`] naming the routine that failed.
+    pub(crate) fn update_linear(&mut self, plan: &LinearPlan, t: f64) -> Result<(), OdeError> {
+        if self.linear_plan() == Some(plan) {
+            return Ok(());
+        }
+        if let Some(parts) = self.linear.as_mut() {
+            // SAFETY: the parts are attached to our valid CVODE memory.
+            if unsafe { parts.update_in_place(plan, t)? } {
+                return Ok(());
+            }
+        }
+        // SAFETY: context, y and memory are valid and belong together.
+        let mut parts = unsafe { LinearParts::build(plan, self.n, self.y, self.context, t)? };
+        // SAFETY: as above.
+        unsafe { parts.attach(self.memory, t)? };
+        // CVODE now refers to the new parts only; the old ones are freed here.
+        self.linear = Some(parts);
+        // CVodeSetLinearSolver reset the Jacobian to difference quotients.
+        self.analytic_jacobian = false;
+        Ok(())
     }
 
     /// A copy of the last message CVODE reported, if any. (A copy: CVODE may

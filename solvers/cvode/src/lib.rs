@@ -79,7 +79,10 @@
 
 mod callbacks;
 mod handle;
+mod linear_solver;
+mod parts;
 mod settings;
+mod sparse_callbacks;
 
 use railwear_ode::{
     Branch, Integrator, Landing, OdeError, OdeSystem, Options, Statistics, Step, StopTimes,
@@ -92,6 +95,11 @@ use sundials_sys::{
 
 use crate::callbacks::{CallContext, CallRecord, Outcome, guarded_rhs};
 use crate::handle::{Counters, Handle, sundials_error};
+use crate::linear_solver::LinearPlan;
+pub use crate::linear_solver::{
+    Bandwidths, CvodeLinearSolver, GmresPreconditioner, LinearSolverStatistics,
+    MAX_KRYLOV_DIMENSION, UnknownLinearSolver,
+};
 pub use crate::settings::{CvodeSettings, MAX_BDF_ORDER};
 
 /// CVODE (BDF, Newton, dense direct solver) as an [`Integrator`].
@@ -269,13 +277,26 @@ impl Cvode {
         s.steps = c.steps;
         s.rejected_steps = c.error_test_failures + c.convergence_failures;
         s.rhs_evaluations = c.rhs_evaluations + self.extra_rhs_evaluations;
-        s.jacobian_rhs_evaluations = c.jacobian_rhs_evaluations;
-        s.jacobian_evaluations = c.jacobian_evaluations;
+        s.jacobian_rhs_evaluations =
+            c.jacobian_rhs_evaluations + c.linear.preconditioner_rhs_evaluations;
+        s.jacobian_evaluations = c.jacobian_evaluations + c.linear.own_jacobian_evaluations;
         s.lu_factorisations = c.setups;
         s.newton_iterations = c.newton_iterations;
         s.newton_failures = c.convergence_failures;
         s.restarts = self.restarts;
         s
+    }
+
+    /// The linear solver's own work since the last init: Krylov iterations,
+    /// preconditioner set-ups and solves, Jacobian-times-vector products
+    /// (all zero for the dense, band and KLU solvers).
+    #[must_use]
+    pub fn linear_solver_statistics(&self) -> LinearSolverStatistics {
+        let mut c = self.finished;
+        if let (true, Some(h)) = (self.counters_live, self.handle.as_ref()) {
+            c.add(&h.counters());
+        }
+        LinearSolverStatistics::from_counters(&c.linear)
     }
 
     /// The last message CVODE reported (an error or a warning, as
@@ -407,12 +428,16 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
         self.last_step = (t0, t0);
         self.cvode_t = t0;
         self.check_rhs(system)?;
+        let plan = LinearPlan::resolve(&self.settings.linear_solver, system, t0, n)?;
         match self.handle.as_mut() {
-            Some(h) if h.dim() == n => h.reinit(t0, y0)?,
+            Some(h) if h.dim() == n => {
+                h.reinit(t0, y0)?;
+                h.update_linear(&plan, t0)?;
+            }
             _ => {
                 // Free the old objects before creating the new ones.
                 self.handle = None;
-                self.handle = Some(Handle::new(t0, y0, &self.options, &self.settings)?);
+                self.handle = Some(Handle::new(t0, y0, &self.options, &self.settings, &plan)?);
             }
         }
         self.initialised = true;
@@ -452,6 +477,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
                 return Err(OdeError::NotInitialised);
             };
             h.reinit(t, &self.y)?;
+            linear_solver::refresh_after_restart(h, &self.settings.linear_solver, system, t)?;
             self.reinit_pending = false;
             self.cvode_t = t;
         }

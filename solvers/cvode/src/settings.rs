@@ -3,6 +3,8 @@
 use railwear_ode::OdeError;
 use serde::{Deserialize, Serialize};
 
+use crate::CvodeLinearSolver;
+
 /// The largest BDF order CVODE implements.
 pub const MAX_BDF_ORDER: u32 = 5;
 
@@ -29,6 +31,10 @@ pub struct CvodeSettings {
     /// `false`): lowers the order when it detects the instability described
     /// for [`max_order`](Self::max_order).
     pub stability_limit_detection: bool,
+    /// The linear solver of the Newton iteration (default
+    /// [`CvodeLinearSolver::Dense`]; see [`CvodeLinearSolver`] for what the
+    /// others need from the system).
+    pub linear_solver: CvodeLinearSolver,
 }
 
 impl Default for CvodeSettings {
@@ -36,6 +42,7 @@ impl Default for CvodeSettings {
         Self {
             max_order: MAX_BDF_ORDER,
             stability_limit_detection: false,
+            linear_solver: CvodeLinearSolver::Dense,
         }
     }
 }
@@ -55,13 +62,22 @@ impl CvodeSettings {
         self
     }
 
-    /// Checks every field.
+    /// Sets [`linear_solver`](Self::linear_solver).
+    #[must_use]
+    pub fn with_linear_solver(mut self, solver: CvodeLinearSolver) -> Self {
+        self.linear_solver = solver;
+        self
+    }
+
+    /// Checks every field (what the linear solver needs from the system is
+    /// checked by `init`).
     ///
     /// # Errors
-    /// [`OdeError::InvalidOption`] naming `max_order` when it is outside 1 to 5.
+    /// [`OdeError::InvalidOption`] naming `max_order` when it is outside 1
+    /// to 5, or `max_krylov` when it is above 500.
     pub fn validate(&self) -> Result<(), OdeError> {
         if (1..=MAX_BDF_ORDER).contains(&self.max_order) {
-            Ok(())
+            self.linear_solver.validate()
         } else {
             Err(OdeError::InvalidOption {
                 name: "max_order",

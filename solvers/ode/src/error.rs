@@ -151,6 +151,15 @@ pub enum OdeError {
         /// The time reached \[s\].
         t: f64,
     },
+    /// A linear solver needs something the system does not provide (a
+    /// Jacobian pattern, an analytic Jacobian).
+    #[error("{solver} needs {needs}")]
+    LinearSolverNeeds {
+        /// The linear solver (or preconditioner).
+        solver: &'static str,
+        /// What it needs, naming the `OdeSystem` method that provides it.
+        needs: &'static str,
+    },
     /// A method is not available in this build (for example CVODE without the `cvode` feature).
     #[error("integrator `{0}` is not available in this build")]
     Unavailable(&'static str),
