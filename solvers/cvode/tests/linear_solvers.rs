@@ -11,6 +11,8 @@
 //! it. GMRES solves inexactly (to CVODE's linear tolerance, 0.05 of the
 //! nonlinear one): the same. Every bound
 //! below is a measured value (SUNDIALS 6.4.1, x86-64) with a stated margin.
+// Test code: a failed unwrap is a failed test; `Faulty` panics on purpose.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::DMatrix;
 use railwear_cvode::{Bandwidths, Cvode, CvodeLinearSolver, CvodeSettings, GmresPreconditioner};
