@@ -179,6 +179,12 @@ struct SimulateArgs {
     /// Integration method [default: the scenario's run.integrator.method].
     #[arg(short, long, value_name = "rk4|dopri5|implicit-euler|cvode", value_parser = parse_method)]
     integrator: Option<Method>,
+    /// CVODE's linear solver [default: the scenario's
+    /// run.integrator.linear_solver, else dense]; band and gmres take their
+    /// bandwidths from the plant's Jacobian pattern (the 3-DOF plant has a
+    /// dense Jacobian only: one full band). Only with `--integrator cvode`.
+    #[arg(long, value_name = "dense|band|klu|gmres", value_parser = parse_linear_solver)]
+    linear_solver: Option<railwear_methods::LinearSolver>,
     /// Relative tolerance of the adaptive methods [-].
     #[arg(long, value_name = "R", allow_hyphen_values = true)]
     rtol: Option<f64>,
@@ -202,6 +208,12 @@ struct SimulateArgs {
 }
 
 fn parse_method(s: &str) -> Result<Method, railwear_methods::UnknownMethod> {
+    s.parse()
+}
+
+fn parse_linear_solver(
+    s: &str,
+) -> Result<railwear_methods::LinearSolver, railwear_methods::UnknownLinearSolver> {
     s.parse()
 }
 

@@ -50,6 +50,9 @@ fn prepare(a: &SimulateArgs) -> Result<(Scenario, Plant), Failure> {
     if let Some(r) = rtol {
         run.integrator.rtol = r;
     }
+    if let Some(l) = a.linear_solver {
+        run.integrator.linear_solver = l;
+    }
     if atol.is_some() {
         run.integrator.atol = atol;
     }
@@ -77,6 +80,15 @@ fn prepare(a: &SimulateArgs) -> Result<(Scenario, Plant), Failure> {
         return Err(Failure::input(anyhow!(
             "integrator `cvode` always adapts its step: a fixed step (--dt or \
              run.integrator.step) does not apply to it"
+        )));
+    }
+    if method != railwear_methods::Method::Cvode
+        && run.integrator.linear_solver != railwear_methods::LinearSolver::Dense
+    {
+        return Err(Failure::input(anyhow!(
+            "the linear solver `{}` (--linear-solver or run.integrator.linear_solver) \
+             applies to integrator `cvode` only, not `{method}`",
+            run.integrator.linear_solver
         )));
     }
     if a.out.exists() && !a.out.is_dir() {

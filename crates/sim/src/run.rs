@@ -165,7 +165,10 @@ pub fn run_plant(
     let (n_samples, dt) = sample_grid(plant, run);
     let t_end = (n_samples - 1) as f64 * dt;
     let options = run.integrator.options(&plant.state_scales());
-    let mut integrator = run.integrator.method.build::<Plant>(options);
+    let mut integrator = run
+        .integrator
+        .method
+        .build_with::<Plant>(options, run.integrator.linear_solver);
     integrator.set_stop_times(&plant.stop_times(0.0, t_end))?;
     let y0 = plant.equilibrium(0.0);
     // The integrator starts on the first chunk's plant, the right-hand side

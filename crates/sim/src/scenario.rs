@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use railwear_methods::Method;
+use railwear_methods::{LinearSolver, Method};
 use railwear_model::{ControllerSpec, DeviceSpec, IrregularitySpec, ModelSpec, presets};
 use railwear_ode::{AbsTol, Options};
 use serde::{Deserialize, Serialize};
@@ -27,6 +27,15 @@ pub struct IntegratorSpec {
     /// `dopri5` take fixed steps).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step: Option<f64>,
+    /// CVODE's linear solver (`dense`, `band`, `klu`, `gmres`; default
+    /// `dense`); only `cvode` uses it.
+    #[serde(default, skip_serializing_if = "is_dense")]
+    pub linear_solver: LinearSolver,
+}
+
+/// Whether `l` is the default linear solver (left out of written scenarios).
+fn is_dense(l: &LinearSolver) -> bool {
+    *l == LinearSolver::Dense
 }
 
 impl IntegratorSpec {
@@ -38,6 +47,7 @@ impl IntegratorSpec {
             rtol,
             atol: None,
             step: None,
+            linear_solver: LinearSolver::Dense,
         }
     }
 
@@ -49,6 +59,7 @@ impl IntegratorSpec {
             rtol: 1e-6,
             atol: None,
             step: Some(h),
+            linear_solver: LinearSolver::Dense,
         }
     }
 

@@ -54,7 +54,9 @@ pub const MAX_KRYLOV_DIMENSION: u32 = 500;
 pub enum Bandwidths {
     /// From the system's declared pattern ([`OdeSystem::jacobian_pattern`],
     /// [`SparsityPattern::bandwidths`]) in force at the initial time (and
-    /// again after every restart at which its key changed).
+    /// again after every restart at which its key changed). A system
+    /// without a pattern but with a dense Jacobian ([`OdeSystem::jacobian`])
+    /// counts as dense: the full band `(n - 1, n - 1)`.
     #[default]
     FromPattern,
     /// Given explicitly (each from 0 to `n - 1`); entries outside the band
@@ -250,7 +252,7 @@ fn resolve_bandwidths(
         (Bandwidths::FromPattern, None) => {
             return Err(OdeError::LinearSolverNeeds {
                 solver,
-                needs: "bandwidths: given ones, or a Jacobian pattern (OdeSystem::jacobian_pattern)",
+                needs: "bandwidths: given ones, a Jacobian pattern (OdeSystem::jacobian_pattern) or a dense Jacobian",
             });
         }
     };
@@ -308,6 +310,10 @@ impl LinearPlan {
             });
         }
         let sparse_values = declared.is_some() && system.has_sparse_jacobian();
+        // For the bandwidths: a dense-only system is one full band.
+        let banded = declared
+            .clone()
+            .or_else(|| system.has_jacobian().then(|| SparsityPattern::dense(n)));
         let analytic = if sparse_values {
             Some(ValueSource::Sparse)
         } else if system.has_jacobian() {
@@ -324,7 +330,7 @@ impl LinearPlan {
             },
             CvodeLinearSolver::Band { bandwidths } => {
                 let (lower, upper) =
-                    resolve_bandwidths(*bandwidths, declared.as_ref(), "CVODE's band solver", n)?;
+                    resolve_bandwidths(*bandwidths, banded.as_ref(), "CVODE's band solver", n)?;
                 let pattern = match (&analytic, declared) {
                     (Some(ValueSource::Sparse), Some(p)) => Some(p),
                     (Some(_), _) => Some(band_pattern(n, lower, upper)),
@@ -362,7 +368,7 @@ impl LinearPlan {
                     GmresPreconditioner::Band => {
                         let (lower, upper) = resolve_bandwidths(
                             *bandwidths,
-                            declared.as_ref(),
+                            banded.as_ref(),
                             "CVODE's band preconditioner",
                             n,
                         )?;

@@ -107,7 +107,10 @@ fn many_cycles_of_every_linear_solver_without_leaks() {
             assert_eq!(cycle(&mut reused, &m).to_bits(), reference.to_bits());
         }
     }
-    if let (Some(before), Some(after)) = (before, resident_bytes()) {
+    // Under valgrind (run with LIFECYCLE_CYCLES set) the resident set is
+    // not a measure of leaks: its allocator holds freed blocks back.
+    let under_valgrind = std::env::var_os("LIFECYCLE_CYCLES").is_some();
+    if let (false, Some(before), Some(after)) = (under_valgrind, before, resident_bytes()) {
         let growth = after.saturating_sub(before);
         println!("resident set: {before} -> {after} bytes (+{growth})");
         assert!(growth < 1 << 20, "grew by {growth} bytes");

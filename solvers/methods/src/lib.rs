@@ -99,6 +99,117 @@ impl Method {
     }
 }
 
+/// CVODE's linear solver, by the name the command line's `--linear-solver`
+/// gives it (available in every build; see `railwear_cvode::CvodeLinearSolver`
+/// for the full settings). Only [`Method::Cvode`] uses it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearSolver {
+    /// Dense LU (the default).
+    #[default]
+    Dense,
+    /// Band LU, bandwidths from the system's Jacobian pattern (a system with
+    /// only a dense Jacobian is one full band).
+    Band,
+    /// Sparse direct LU by KLU on the system's pattern (needs an analytic
+    /// Jacobian, sparse or dense).
+    Klu,
+    /// Matrix-free GMRES with CVODE's band preconditioner (bandwidths from
+    /// the pattern, as for `Band`) and SUNDIALS' default Krylov dimension, 5.
+    Gmres,
+}
+
+/// A linear solver name that is not one of [`LinearSolver::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("unknown linear solver `{0}`: expected one of dense, band, klu, gmres")]
+pub struct UnknownLinearSolver(pub String);
+
+impl LinearSolver {
+    /// All linear solvers.
+    pub const ALL: [Self; 4] = [Self::Dense, Self::Band, Self::Klu, Self::Gmres];
+
+    /// The name, as the command line spells it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dense => "dense",
+            Self::Band => "band",
+            Self::Klu => "klu",
+            Self::Gmres => "gmres",
+        }
+    }
+
+    #[cfg(feature = "cvode")]
+    fn cvode(self) -> railwear_cvode::CvodeLinearSolver {
+        use railwear_cvode::{Bandwidths, CvodeLinearSolver, GmresPreconditioner};
+        match self {
+            Self::Dense => CvodeLinearSolver::Dense,
+            Self::Band => CvodeLinearSolver::Band {
+                bandwidths: Bandwidths::FromPattern,
+            },
+            Self::Klu => CvodeLinearSolver::Klu,
+            Self::Gmres => CvodeLinearSolver::Gmres {
+                preconditioner: GmresPreconditioner::Band,
+                bandwidths: Bandwidths::FromPattern,
+                max_krylov: 0,
+            },
+        }
+    }
+}
+
+impl fmt::Display for LinearSolver {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for LinearSolver {
+    type Err = UnknownLinearSolver;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| UnknownLinearSolver(s.to_string()))
+    }
+}
+
+impl Method {
+    /// As [`build`](Self::build), with CVODE's linear solver
+    /// `linear_solver` (which the other methods, having no linear solver
+    /// of this kind, ignore).
+    ///
+    /// ```
+    /// use railwear_methods::{LinearSolver, Method};
+    /// use railwear_ode::{Integrator, Options};
+    /// use railwear_validation::Brusselator1d;
+    ///
+    /// let b = Brusselator1d::new(500); // 1000 states, band 2
+    /// let mut cvode = Method::Cvode.build_with::<Brusselator1d>(Options::default(), LinearSolver::Klu);
+    /// cvode.init(&b, 0.0, &b.initial_state()).unwrap();
+    /// cvode.advance_to(&b, 1.0).unwrap();
+    /// # #[cfg(feature = "cvode")]
+    /// assert!(cvode.statistics().steps > 0);
+    /// ```
+    #[must_use]
+    pub fn build_with<S: OdeSystem + ?Sized>(
+        self,
+        options: Options,
+        linear_solver: LinearSolver,
+    ) -> Box<dyn Integrator<S>> {
+        match self {
+            #[cfg(feature = "cvode")]
+            Self::Cvode => Box::new(railwear_cvode::Cvode::with_settings(
+                options,
+                railwear_cvode::CvodeSettings::default().with_linear_solver(linear_solver.cvode()),
+            )),
+            _ => {
+                let _ = linear_solver;
+                self.build(options)
+            }
+        }
+    }
+}
+
 impl fmt::Display for Method {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
@@ -178,5 +289,30 @@ mod tests {
         }
         let e = "rk45".parse::<Method>().unwrap_err();
         assert!(e.to_string().contains("rk45"));
+        for l in LinearSolver::ALL {
+            assert_eq!(l.name().parse::<LinearSolver>().unwrap(), l);
+        }
+        assert!("lu".parse::<LinearSolver>().is_err());
+    }
+
+    /// Every linear solver through `build_with` gives CVODE's answer on a
+    /// small system with only a dense Jacobian (band: one full band; KLU:
+    /// the dense pattern), to the accuracy the dense path reaches (the
+    /// forced oscillator's 300 Hz mode over 10 ms at rtol 1e-7: within
+    /// 1e-4 of the closed form, the bound of the crate's doc example).
+    #[cfg(feature = "cvode")]
+    #[test]
+    fn every_linear_solver_is_reachable_through_build_with() {
+        use railwear_validation::ForcedOscillator;
+        let system = ForcedOscillator::default();
+        let exact = system.exact(0.01);
+        for l in LinearSolver::ALL {
+            let options = Options::default().with_tolerances(1e-7, 1e-9);
+            let mut cvode = Method::Cvode.build_with::<ForcedOscillator>(options, l);
+            cvode.init(&system, 0.0, &system.y0).unwrap();
+            cvode.advance_to(&system, 0.01).unwrap();
+            let error = (cvode.state()[0] - exact[0]).abs();
+            assert!(error < 1e-4, "{l}: {error}");
+        }
     }
 }
