@@ -1,7 +1,12 @@
 //! SUNDIALS CVODE behind railwear's [`Integrator`] interface: variable-order
-//! (1 to 5) variable-step BDF with a Newton iteration and a dense direct
-//! linear solver, from the system's analytic Jacobian when it has one
-//! ([`OdeSystem::has_jacobian`]) and CVODE's difference quotients otherwise.
+//! (1 to 5) variable-step BDF with a Newton iteration and, by default, a
+//! dense direct linear solver, from the system's analytic Jacobian when it
+//! has one ([`OdeSystem::has_jacobian`]) and CVODE's difference quotients
+//! otherwise. For large sparse systems [`CvodeSettings::linear_solver`]
+//! selects a band LU, KLU's sparse LU or matrix-free GMRES with a
+//! preconditioner ([`CvodeLinearSolver`], documented with what each needs
+//! from the system and how a sparsity pattern that changes at stop times
+//! is followed).
 //!
 //! Built against the system's SUNDIALS 6.4.1 (Debian 12's `libsundials-dev`)
 //! through `sundials-sys`.
