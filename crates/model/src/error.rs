@@ -90,6 +90,16 @@ pub enum ModelError {
         /// The names it has, comma separated.
         known: String,
     },
+    /// A sparse linear solve of the flexible track failed (a singular
+    /// matrix: an undamped track driven exactly at a resonance, a structure
+    /// without support).
+    #[error("{what}: {reason}")]
+    LinearSolve {
+        /// Which solve.
+        what: &'static str,
+        /// Why it failed.
+        reason: String,
+    },
     /// A slice of the wrong length was passed.
     #[error("{what} has length {got}, expected {expected}")]
     Length {

@@ -45,5 +45,6 @@ pub use irregularity_table::HarmonicTable;
 pub use linear::{Eigenmode, Linearisation, linearise};
 pub use plant::{Plant, StateLayout, WearPoint};
 pub use spec::ModelSpec;
+pub use track::flexible;
 pub use track::{Segment, SegmentSpec, Support, TrackSpec, validate_track};
 pub use wheelset::{Mode, ModeSpec, WheelsetSpec};

@@ -1,6 +1,8 @@
 //! The track: a list of segments along `xi`, each with its own support
 //! (paper eq. 1, 8-9; MODEL.md sections 3, 5.2 and 7).
 
+pub mod flexible;
+
 use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,25 @@
+//! The flexible, discretely supported track of TRACK.md: a rail of
+//! Rayleigh-Timoshenko beam elements on pads, sleepers and ballast (after
+//! Nielsen and Igeland's DIFF model).
+//!
+//! - [`element`]: the two-node element free of shear locking (stiffness,
+//!   consistent mass with rotary inertia, shape functions for a moving contact);
+//! - [`spec`]: the scenario-file parameters (TRACK.md section 3) and their validation;
+//! - [`assembly`]: the DOF map, the sparse global `M`, `K`, `C`, the
+//!   frequency domain's complex dynamic stiffness, static point loads.
+
+pub mod assembly;
+pub mod element;
+pub mod sparse_lu;
+pub mod spec;
+
+pub use assembly::{
+    Component, ComponentMatrix, DampingModel, Dof, DofMap, ElementLocation, FlexibleTrack,
+    StaticDeflection, StaticSolver, multiply,
+};
+pub use element::{BeamElement, BeamSection, ElementMatrix};
+pub use sparse_lu::SparseLu;
+pub use spec::{
+    BallastMass, BallastMassSpec, DiscreteSupport, EndCondition, FlexibleTrackParams,
+    FlexibleTrackSpec, Foundation, SleeperDevice, SleeperDevicesSpec,
+};
