@@ -319,8 +319,12 @@ pub fn multiply(pattern: &SparsityPattern, values: &[f64], x: &[f64], y: &mut [f
         if xc == 0.0 {
             continue;
         }
-        for k in starts[column]..starts[column + 1] {
-            if let (Some(v), Some(slot)) = (values.get(k), y.get_mut(rows[k])) {
+        let range = starts[column]..starts[column + 1];
+        for (&row, v) in rows[range.clone()]
+            .iter()
+            .zip(values.get(range).unwrap_or(&[]))
+        {
+            if let Some(slot) = y.get_mut(row) {
                 *slot += v * xc;
             }
         }
@@ -346,7 +350,7 @@ impl FlexibleTrack {
     pub fn new(params: &FlexibleTrackParams) -> Result<Self, ModelError> {
         let s = &params.section;
         check_positive("section.bending_stiffness", s.bending_stiffness)?;
-        if !(s.shear_stiffness > 0.0) {
+        if s.shear_stiffness.is_nan() || s.shear_stiffness <= 0.0 {
             return Err(ModelError::OutOfRange {
                 key: "section.shear_stiffness".into(),
                 value: s.shear_stiffness,
@@ -981,9 +985,9 @@ mod tests {
         multiply(t.pattern(), &k, &x, &mut y);
         let p = t.pattern();
         let mut y2 = vec![0.0; n];
-        for c in 0..n {
+        for (c, xc) in x.iter().enumerate() {
             for kk in p.col_starts()[c]..p.col_starts()[c + 1] {
-                y2[p.row_indices()[kk]] += k[kk] * x[c];
+                y2[p.row_indices()[kk]] += k[kk] * xc;
             }
         }
         assert_eq!(y, y2);

@@ -319,12 +319,12 @@ mod tests {
             let dim = 2 * n;
             let mut kg = nalgebra::DMatrix::<f64>::zeros(dim, dim);
             for el in 0..n {
-                for a in 0..4 {
-                    for b in 0..4 {
+                for (a, row) in k.iter().enumerate() {
+                    for (b, kab) in row.iter().enumerate() {
                         let ga = (2 * el + a).checked_sub(2);
                         let gb = (2 * el + b).checked_sub(2);
                         if let (Some(ga), Some(gb)) = (ga, gb) {
-                            kg[(ga, gb)] += k[a][b];
+                            kg[(ga, gb)] += kab;
                         }
                     }
                 }
@@ -405,8 +405,8 @@ mod tests {
         let reference = quad_form(&k, &bend, &bend);
         assert!(reference > 0.0);
         for q in [translation, rotation] {
-            for i in 0..4 {
-                let f: f64 = (0..4).map(|j| k[i][j] * q[j]).sum();
+            for row in &k {
+                let f: f64 = row.iter().zip(&q).map(|(kij, qj)| kij * qj).sum();
                 assert!(f.abs() < 1e-12 * reference, "K q = {f}");
             }
         }

@@ -486,7 +486,8 @@ mod tests {
 
     #[test]
     fn out_of_range_values_name_their_key() {
-        let cases: Vec<(fn(&mut FlexibleTrackSpec), &str)> = vec![
+        type Mutation = fn(&mut FlexibleTrackSpec);
+        let cases: Vec<(Mutation, &str)> = vec![
             (|s| s.shear_modulus = 70e9, "track.shear_modulus"),
             (|s| s.shear_coefficient = 0.5, "track.shear_coefficient"),
             (|s| s.second_moment = 1e-5, "track.second_moment"),
