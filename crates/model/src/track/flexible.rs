@@ -6,18 +6,23 @@
 //!   consistent mass with rotary inertia, shape functions for a moving contact);
 //! - [`spec`]: the scenario-file parameters (TRACK.md section 3) and their validation;
 //! - [`assembly`]: the DOF map, the sparse global `M`, `K`, `C`, the
-//!   frequency domain's complex dynamic stiffness, static point loads.
+//!   frequency domain's complex dynamic stiffness, static point loads;
+//! - [`receptance`]: the point receptance `alpha(f) = w / F` (TRACK.md section 2).
 
 pub mod assembly;
 pub mod element;
+pub mod receptance;
 pub mod sparse_lu;
 pub mod spec;
+#[cfg(test)]
+mod validation;
 
 pub use assembly::{
     Component, ComponentMatrix, DampingModel, Dof, DofMap, ElementLocation, FlexibleTrack,
     StaticDeflection, StaticSolver, multiply,
 };
 pub use element::{BeamElement, BeamSection, ElementMatrix};
+pub use receptance::{Receptance, ReceptancePoint, ReceptanceSolver, frequency_grid, receptance};
 pub use sparse_lu::SparseLu;
 pub use spec::{
     BallastMass, BallastMassSpec, DiscreteSupport, EndCondition, FlexibleTrackParams,
