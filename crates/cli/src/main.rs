@@ -29,6 +29,7 @@ mod failure;
 mod modes;
 mod optimise;
 mod params;
+mod receptance;
 mod reproduce;
 mod simulate;
 
@@ -73,8 +74,64 @@ enum Command {
     Reproduce(ReproduceArgs),
     /// Rerun the calibration of a model family by MCS (minutes), or its sensitivity table.
     Calibrate(CalibrateArgs),
+    /// The flexible track's point receptance alpha(f) = w/F: DIR/receptance.csv and DIR/receptance.{png,svg}.
+    Receptance(ReceptanceArgs),
     /// List the built-in scenarios.
     Scenarios,
+}
+
+/// Damping of the receptance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum DampingArg {
+    /// Loss factors: complex stiffness k (1 + i eta) per component.
+    Hysteretic,
+    /// The time domain's viscous dampers (c_p, c_b).
+    Viscous,
+}
+
+#[derive(Debug, Args)]
+struct ReceptanceArgs {
+    /// A scenario with a flexible track (flexible-f1) or a scenario file with [model.track.flexible].
+    #[arg(short, long, value_name = "NAME|FILE")]
+    scenario: String,
+    /// Where: midspan, sleeper, or a distance along the track in metres; repeat or comma separate.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "midspan,sleeper",
+        value_name = "midspan|sleeper|M"
+    )]
+    at: Vec<String>,
+    /// First frequency [Hz].
+    #[arg(
+        long,
+        value_name = "F0",
+        default_value_t = 20.0,
+        allow_hyphen_values = true
+    )]
+    from: f64,
+    /// Last frequency [Hz].
+    #[arg(
+        long,
+        value_name = "F1",
+        default_value_t = 3000.0,
+        allow_hyphen_values = true
+    )]
+    to: f64,
+    /// Frequency step [Hz].
+    #[arg(
+        long,
+        value_name = "DF",
+        default_value_t = 2.0,
+        allow_hyphen_values = true
+    )]
+    step: f64,
+    /// Damping model.
+    #[arg(long, value_enum, default_value_t = DampingArg::Hysteretic)]
+    damping: DampingArg,
+    /// Output directory.
+    #[arg(short, long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -262,6 +319,18 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Calibrate(a) => {
             calibrate::run(&a.family, &a.out, a.evaluations, a.threads, a.sensitivity)
         }
+        Command::Receptance(a) => receptance::run(&receptance::Request {
+            scenario: &a.scenario,
+            at: &a.at,
+            from: a.from,
+            to: a.to,
+            step: a.step,
+            damping: match a.damping {
+                DampingArg::Hysteretic => railwear_model::flexible::DampingModel::Hysteretic,
+                DampingArg::Viscous => railwear_model::flexible::DampingModel::Viscous,
+            },
+            out: &a.out,
+        }),
         Command::Scenarios => list_scenarios(),
     }
 }

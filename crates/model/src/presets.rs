@@ -59,6 +59,7 @@ pub fn paper_defaults() -> ModelSpec {
                 },
                 device: None,
             }],
+            flexible: None,
         },
         contact: ContactSpec::new(NormalLaw::Linear, 1.0e9, 1e2),
         creep: CreepSpec::new(CreepLawKind::Cubic, 7.5e6, 0.35, 0.95),
@@ -181,5 +182,17 @@ pub fn with_constant_stiffness(mut spec: ModelSpec) -> ModelSpec {
     for s in &mut spec.track.segments {
         s.support = Support::Continuous;
     }
+    spec
+}
+
+/// TRACK.md's flexible track (section 3: 60E1 rail on 200 MN/m pads,
+/// 150 kg sleepers, 40 MN/m ballast, 60 bays of 10 elements, clamped ends)
+/// under the [`extended`] wheelset, the physically natural one on a
+/// flexible track (TRACK.md 1.5). The lumped segments of `extended` stay
+/// for the time-domain plant until it runs on the flexible track.
+#[must_use]
+pub fn flexible() -> ModelSpec {
+    let mut spec = extended();
+    spec.track.flexible = Some(crate::track::flexible::FlexibleTrackSpec::track_md());
     spec
 }

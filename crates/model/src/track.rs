@@ -56,6 +56,12 @@ pub struct SegmentSpec {
 pub struct TrackSpec {
     /// Segments in order along the track.
     pub segments: Vec<SegmentSpec>,
+    /// The flexible, discretely supported track of TRACK.md (`[track.flexible]`
+    /// in a scenario file), beside the lumped segments. The receptance
+    /// (`railwear receptance`) is computed from it; the time-domain plant
+    /// still runs on `segments` until the moving-contact plant uses it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible: Option<flexible::FlexibleTrackSpec>,
 }
 
 /// A validated segment, with its boundary in time for a given speed.

@@ -243,3 +243,149 @@ pub fn save(fig: &Figure<'_>, stem: &Path) -> Result<(), FigureError> {
     }
     Ok(())
 }
+
+/// A frequency response as track engineers draw a receptance: the log
+/// magnitude against log frequency above, the phase (linear) against the
+/// same log frequency below, the curves together in both panels.
+#[derive(Debug, Clone)]
+pub struct Bode<'a> {
+    /// Caption over the plot.
+    pub title: String,
+    /// Frequency range \[Hz\] (> 0).
+    pub x_range: [f64; 2],
+    /// Magnitude axis label, with unit.
+    pub magnitude_label: &'a str,
+    /// Phase axis label, with unit.
+    pub phase_label: &'a str,
+    /// Magnitude curves (x: frequency, y: magnitude > 0).
+    pub magnitude: Vec<Curve<'a>>,
+    /// Phase curves (x: frequency, y: phase), in the same colours.
+    pub phase: Vec<Curve<'a>>,
+}
+
+fn draw_bode<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Bode<'_>,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(&fig.title, ("sans-serif", 22))
+        .map_err(|e| e.to_string())?;
+    let (top, bottom) = root.split_vertically(root.dim_in_pixel().1 * 3 / 5);
+    let [x0, x1] = fig.x_range;
+    let in_range = |x: f64, y: f64| x >= x0 && x <= x1 && y.is_finite();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for c in &fig.magnitude {
+        for (x, y) in c.x.iter().zip(c.y) {
+            if in_range(*x, *y) && *y > 0.0 {
+                lo = lo.min(*y);
+                hi = hi.max(*y);
+            }
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        (lo, hi) = (1e-12, 1e-6);
+    }
+    let mut chart = ChartBuilder::on(&top)
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0..x1).log_scale(), (lo / 1.5..hi * 1.5).log_scale())
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .y_desc(fig.magnitude_label)
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for c in &fig.magnitude {
+        let colour = PALETTE[c.colour % PALETTE.len()];
+        let points =
+            c.x.iter()
+                .zip(c.y)
+                .filter(|(x, y)| in_range(**x, **y) && **y > 0.0);
+        let series = chart
+            .draw_series(LineSeries::new(
+                points.map(|(x, y)| (*x, *y)),
+                colour.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?;
+        if !c.label.is_empty() {
+            series
+                .label(c.label)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], colour));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let pi = std::f64::consts::PI;
+    let mut chart = ChartBuilder::on(&bottom)
+        .margin(10)
+        .x_label_area_size(44)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0..x1).log_scale(), -pi..pi)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("frequency [Hz]")
+        .y_desc(fig.phase_label)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for c in &fig.phase {
+        let colour = PALETTE[c.colour % PALETTE.len()];
+        let points = c.x.iter().zip(c.y).filter(|(x, y)| in_range(**x, **y));
+        chart
+            .draw_series(LineSeries::new(
+                points.map(|(x, y)| (*x, *y)),
+                colour.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Draws `fig` to `<stem>.png` and `<stem>.svg`, each written under a
+/// temporary name and renamed when complete.
+///
+/// # Errors
+/// [`FigureError`] naming the file.
+pub fn save_bode(fig: &Bode<'_>, stem: &Path) -> Result<(), FigureError> {
+    ensure_font()?;
+    let size = (900, 700);
+    for ext in ["png", "svg"] {
+        let path = stem.with_extension(ext);
+        let tmp = stem.with_extension(format!("tmp.{ext}"));
+        let result = if ext == "png" {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            draw_bode(&root, fig)
+        } else {
+            let root = SVGBackend::new(&tmp, size).into_drawing_area();
+            draw_bode(&root, fig)
+        };
+        let fail = |message: String| FigureError::Draw {
+            path: path.clone(),
+            message,
+        };
+        if let Err(message) = result {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(fail(message));
+        }
+        std::fs::rename(&tmp, &path).map_err(|e| fail(e.to_string()))?;
+    }
+    Ok(())
+}

@@ -138,8 +138,9 @@ pub struct Scenario {
 
 /// The built-in scenario names: for each model family (see
 /// [`presets::NAMES`]) its E4 run under the family's name, and E3 to E7
-/// (E7's passive reference as `-e7-passive`).
-pub const SCENARIOS: [&str; 28] = [
+/// (E7's passive reference as `-e7-passive`); and the flexible track's
+/// experiments (TRACK.md section 5).
+pub const SCENARIOS: [&str; 29] = [
     "paper",
     "paper-e3",
     "paper-e4",
@@ -168,6 +169,7 @@ pub const SCENARIOS: [&str; 28] = [
     "extended-defaults-e6",
     "extended-defaults-e7",
     "extended-defaults-e7-passive",
+    "flexible-f1",
 ];
 
 /// `device` with acceleration feedback at gain `gain` \[kg\].
@@ -256,6 +258,17 @@ impl Scenario {
     /// The built-in scenario `name` (see [`SCENARIOS`]).
     #[must_use]
     pub fn builtin(name: &str) -> Option<Self> {
+        if name == "flexible-f1" {
+            return Some(Self {
+                name: name.to_string(),
+                description: "F1 (TRACK.md 5): the flexible track's receptance at mid-span and \
+                              above a sleeper (`railwear receptance`)"
+                    .to_string(),
+                run: RunSpec::default(),
+                optimise: None,
+                model: presets::flexible(),
+            });
+        }
         // The longest family name that the scenario name starts with.
         let family = presets::NAMES
             .iter()

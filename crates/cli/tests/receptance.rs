@@ -1,0 +1,112 @@
+//! `railwear receptance` end to end: the flexible preset's mid-span
+//! receptance peaks at the pinned-pinned frequency, the files are complete,
+//! and bad input is one line with exit 2 and nothing written.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn temp(test: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("railwear-rec-{test}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&p);
+    fs::create_dir_all(&p).unwrap();
+    p
+}
+
+fn railwear(cwd: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_railwear"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .unwrap()
+}
+
+/// TRACK.md 4.4 from the command line: on `flexible-f1` (TRACK.md section
+/// 3 values, d = 0.6 m) the mid-span receptance peaks within 2 % of the
+/// pinned-pinned frequency 1067.8 Hz; the CSV has the documented columns,
+/// an `at` column for two points, and magnitude = |real + i imag|.
+#[test]
+fn flexible_preset_midspan_receptance_peaks_at_pinned_pinned() {
+    let dir = temp("peak");
+    let o = railwear(
+        &dir,
+        &[
+            "receptance",
+            "--scenario",
+            "flexible-f1",
+            "--at",
+            "midspan",
+            "--at",
+            "sleeper",
+            "--from",
+            "900",
+            "--to",
+            "1200",
+            "--step",
+            "1",
+            "--out",
+            "out",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = fs::read_to_string(dir.join("out/receptance.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("at,frequency,real,imag,magnitude,phase"));
+    let mut best = (0.0, 0.0);
+    let mut rows = 0;
+    for line in lines {
+        let cols: Vec<&str> = line.split(',').collect();
+        assert_eq!(cols.len(), 6);
+        let v: Vec<f64> = cols[1..].iter().map(|c| c.parse().unwrap()).collect();
+        assert!((v[3] - v[1].hypot(v[2])).abs() <= 1e-12 * v[3]);
+        if cols[0] == "midspan" && v[3] > best.1 {
+            best = (v[0], v[3]);
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 2 * 301);
+    assert!(
+        (best.0 / 1067.8 - 1.0).abs() < 0.02,
+        "peak at {} Hz",
+        best.0
+    );
+    for ext in ["png", "svg"] {
+        assert!(
+            fs::metadata(dir.join(format!("out/receptance.{ext}")))
+                .unwrap()
+                .len()
+                > 1000
+        );
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
+
+/// Bad input: one line on stderr, exit 2, no output directory.
+#[test]
+fn bad_receptance_input_is_one_line_exit_2_and_writes_nothing() {
+    let dir = temp("bad");
+    let cases: [(&[&str], &str); 5] = [
+        (&["--scenario", "paper"], "no flexible track"),
+        (
+            &["--scenario", "flexible-f1", "--at", "kerb"],
+            "--at `kerb`",
+        ),
+        (&["--scenario", "flexible-f1", "--at", "99"], "off the rail"),
+        (&["--scenario", "flexible-f1", "--from", "0"], "--from"),
+        (&["--scenario", "flexible-f1", "--step", "-1"], "--step"),
+    ];
+    for (args, says) in cases {
+        let mut all = vec!["receptance"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--out", "out"]);
+        let o = railwear(&dir, &all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!dir.join("out").exists(), "{args:?} wrote output");
+    }
+    let _ = fs::remove_dir_all(&dir);
+}
