@@ -1,6 +1,8 @@
 //! The track: a list of segments along `xi`, each with its own support
 //! (paper eq. 1, 8-9; MODEL.md sections 3, 5.2 and 7).
 
+pub mod flexible;
+
 use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
@@ -54,6 +56,12 @@ pub struct SegmentSpec {
 pub struct TrackSpec {
     /// Segments in order along the track.
     pub segments: Vec<SegmentSpec>,
+    /// The flexible, discretely supported track of TRACK.md (`[track.flexible]`
+    /// in a scenario file), beside the lumped segments. The receptance
+    /// (`railwear receptance`) is computed from it; the time-domain plant
+    /// still runs on `segments` until the moving-contact plant uses it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible: Option<flexible::FlexibleTrackSpec>,
 }
 
 /// A validated segment, with its boundary in time for a given speed.
