@@ -3,19 +3,28 @@
 #   make test        install what is missing, then run the whole test suite
 #   make reproduce   install what is missing, then reproduce the paper into out/paper/
 #   make bench       the criterion benchmarks
+#   make fmu         build the FMI 3.0 co-simulation FMU railwear.fmu
+#   make fmu-test    check railwear.fmu with FMPy (fmpy validate, co-simulation)
 
 SHELL := /bin/bash
 CARGO ?= cargo
 # Debian packages the build needs: SUNDIALS (CVODE), libclang for bindgen,
-# and DejaVu Sans for the text in the PNG figures.
-DEB_PACKAGES := libsundials-dev libclang-dev fonts-dejavu-core
+# and DejaVu Sans for the text in the PNG figures; python3-venv for the
+# tests' virtual environment, valgrind for the C ABI's leak check.
+DEB_PACKAGES := libsundials-dev libclang-dev fonts-dejavu-core python3-venv valgrind
+# The tests' Python tools (requirements-dev.txt), in a virtual environment.
+VENV := .venv
+PYTHON := $(VENV)/bin/python
+# The C ABI and the FMU are built with the test profile (optimised, the
+# same artifacts as `cargo test`: one build serves both).
+CAPI_LIB := target/debug/librailwear_capi.so
 
-.PHONY: deps test reproduce bench lint
+.PHONY: deps test reproduce bench lint venv fmu fmu-test
 
 deps:
 	@./scripts/install-deps.sh $(DEB_PACKAGES)
 
-test: deps
+test: deps fmu-test
 	@if $(CARGO) nextest --version >/dev/null 2>&1; then \
 		$(CARGO) nextest run --workspace --no-fail-fast; \
 	else \
@@ -32,3 +41,26 @@ bench: deps
 lint:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
+
+venv: $(VENV)/.installed
+
+$(VENV)/.installed: requirements-dev.txt | deps
+	python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q -r requirements-dev.txt
+	touch $@
+
+# railwear.fmu: modelDescription.xml, binaries/x86_64-linux/railwear.so
+# (the C ABI's library, which exports the FMI 3.0 functions), documentation.
+fmu: deps
+	$(CARGO) build -p railwear-capi --profile test --lib --example fmu_description
+	mkdir -p target/fmu
+	target/debug/examples/fmu_description target/fmu/modelDescription.xml
+	strip --strip-debug -o target/fmu/railwear.so $(CAPI_LIB)
+	python3 scripts/package-fmu.py target/fmu/modelDescription.xml target/fmu/railwear.so \
+		docs/embedding.md railwear.fmu
+
+# FMPy validates the FMU and co-simulates it against the command line's E4 run.
+fmu-test: fmu venv
+	$(CARGO) run -q -p railwear-cli --profile test -- simulate --scenario paper-e4 --out target/fmu/cli-e4 >/dev/null
+	$(VENV)/bin/fmpy validate railwear.fmu
+	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/cli-e4/timeseries.csv

@@ -1,0 +1,1092 @@
+//! FMI 3.0 co-simulation on the same run as the C ABI: the functions of
+//! `fmi3Functions.h` that `railwear.fmu` exports (its binary is this
+//! library), and its `modelDescription.xml` ([`model_description`]).
+//!
+//! Between communication points the plant's own integrator runs
+//! ([`Run::advance_to`]); the input i_des \[A\] is held over a step (a new
+//! value restarts the integrator at the communication point). Parameters:
+//! the scenario (a built-in name or a TOML file), the speed v [m/s] and
+//! the load P \[N\] (0: the scenario's), the integrator and its relative
+//! tolerance (empty / 0: the scenario's), and whether the devices take
+//! their current from the input. The state can be saved and restored
+//! (`fmi3GetFMUState` / `fmi3SetFMUState`), not serialised.
+//!
+//! Functions for capabilities the model description does not declare
+//! (model exchange, scheduled execution, clocks, derivatives, serialised
+//! states, types other than Float64, Boolean and String) are exported, as
+//! the standard requires, and return `fmi3Error` with a log message.
+
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use crate::engine::{self, PlantHandle, Run, Settings, Snapshot};
+
+/// `fmi3Status`.
+pub type Fmi3Status = i32;
+/// `fmi3OK`.
+pub const FMI3_OK: Fmi3Status = 0;
+/// `fmi3Warning`.
+pub const FMI3_WARNING: Fmi3Status = 1;
+/// `fmi3Error`.
+pub const FMI3_ERROR: Fmi3Status = 3;
+/// `fmi3ValueReference`.
+pub type Vr = u32;
+/// `fmi3LogMessageCallback`.
+pub type LogMessage =
+    Option<unsafe extern "C" fn(*mut c_void, Fmi3Status, *const c_char, *const c_char)>;
+
+/// The instantiation token of this build's model description.
+pub const INSTANTIATION_TOKEN: &str = concat!("{railwear-", env!("CARGO_PKG_VERSION"), "}");
+/// The default scenario.
+pub const DEFAULT_SCENARIO: &str = "paper-e4";
+
+/// Value reference of the independent variable `time` \[s\].
+pub const VR_TIME: Vr = 0;
+/// Parameter `scenario` (String): a built-in name or a TOML file.
+pub const VR_SCENARIO: Vr = 1;
+/// Parameter `speed` v [m/s] (0: the scenario's).
+pub const VR_SPEED: Vr = 2;
+/// Parameter `load` P \[N\] (0: the scenario's).
+pub const VR_LOAD: Vr = 3;
+/// Parameter `external_control` (Boolean): devices take i_des from the input.
+pub const VR_EXTERNAL: Vr = 4;
+/// Parameter `integrator` (String; empty: the scenario's).
+pub const VR_METHOD: Vr = 5;
+/// Parameter `rtol` [-] (0: the scenario's).
+pub const VR_RTOL: Vr = 6;
+/// Calculated parameter `device_b_min` [N s/m]: the first device's minimum
+/// damping b_min (0 without device).
+pub const VR_B_MIN: Vr = 20;
+/// Calculated parameter `device_b_max` [N s/m]: its maximum damping b_max.
+pub const VR_B_MAX: Vr = 21;
+/// Calculated parameter `device_i_max` \[A\]: its maximum current i_max.
+pub const VR_I_MAX: Vr = 22;
+/// Input `i_des` \[A\]: the devices' current demand.
+pub const VR_DEMAND: Vr = 10;
+/// First output's value reference; output `k` is `VR_OUTPUTS + k`.
+pub const VR_OUTPUTS: Vr = 100;
+
+/// The outputs: (plant output name, unit, description). Every one exists
+/// for every scenario (the states `z_t`, `dz_t` and the derived outputs of
+/// MODEL.md section 8).
+pub const OUTPUTS: [(&str, &str, &str); 19] = [
+    ("N", "N", "normal contact force N"),
+    ("T", "N", "dynamic longitudinal force T = T_c - T_c0"),
+    ("eps", "1", "dynamic creepage eps = -r dphi / v"),
+    ("w", "N", "abrasion rate w = -T eps"),
+    ("W", "N", "T-gamma wear number W = -T_c s [J/m]"),
+    ("T_c", "N", "total longitudinal creep force T_c"),
+    ("s", "1", "total creepage s"),
+    ("xi", "m", "position along the track xi = v t"),
+    ("h", "m", "rail irregularity h(xi)"),
+    ("dk_t", "N/m", "track stiffness variation dk_t"),
+    ("k_t", "N/m", "track stiffness k_t"),
+    ("delta", "m", "contact compression delta"),
+    ("F_act", "N", "device force F_act"),
+    ("i_act", "A", "device current i_act"),
+    ("ddz_t", "m/s2", "track acceleration ddz_t"),
+    ("z_wheel", "m", "wheel displacement"),
+    (
+        "contact_loss",
+        "1",
+        "1 when the wheel has left the rail (N = 0)",
+    ),
+    (
+        "z_t",
+        "m",
+        "track displacement z_t (up positive, from the static equilibrium)",
+    ),
+    ("dz_t", "m/s", "track velocity dz_t"),
+];
+
+/// The `modelDescription.xml` of `railwear.fmu`, with `step` \[s\] as the
+/// default communication step and `stop` \[s\] as the default stop time.
+#[must_use]
+pub fn model_description(step: f64, stop: f64) -> String {
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    x.push_str(&format!(
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"railwear\" \
+         instantiationToken=\"{INSTANTIATION_TOKEN}\" \
+         description=\"Wheelset/track interaction and rail corrugation (railwear {v}): the plant of MODEL.md with its own integrator between communication points\" \
+         generationTool=\"railwear-capi {v}\" variableNamingConvention=\"flat\">\n",
+        v = env!("CARGO_PKG_VERSION")
+    ));
+    x.push_str(
+        "  <CoSimulation modelIdentifier=\"railwear\" canHandleVariableCommunicationStepSize=\"true\" \
+         canGetAndSetFMUState=\"true\" canSerializeFMUState=\"false\" \
+         providesIntermediateUpdate=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" \
+         hasEventMode=\"false\"/>\n",
+    );
+    x.push_str("  <UnitDefinitions>\n");
+    for (name, exps) in [
+        ("s", "s=\"1\""),
+        ("m", "m=\"1\""),
+        ("m/s", "m=\"1\" s=\"-1\""),
+        ("m/s2", "m=\"1\" s=\"-2\""),
+        ("N", "kg=\"1\" m=\"1\" s=\"-2\""),
+        ("N/m", "kg=\"1\" s=\"-2\""),
+        ("A", "A=\"1\""),
+        ("N.s/m", "kg=\"1\" s=\"-1\""),
+    ] {
+        x.push_str(&format!(
+            "    <Unit name=\"{name}\"><BaseUnit {exps}/></Unit>\n"
+        ));
+    }
+    x.push_str("  </UnitDefinitions>\n");
+    x.push_str(&format!(
+        "  <DefaultExperiment startTime=\"0\" stopTime=\"{stop:?}\" stepSize=\"{step:?}\"/>\n"
+    ));
+    x.push_str("  <ModelVariables>\n");
+    x.push_str(&format!(
+        "    <Float64 name=\"time\" valueReference=\"{VR_TIME}\" causality=\"independent\" variability=\"continuous\" unit=\"s\" description=\"simulated time\"/>\n"
+    ));
+    x.push_str(&format!(
+        "    <String name=\"scenario\" valueReference=\"{VR_SCENARIO}\" causality=\"parameter\" variability=\"fixed\" description=\"built-in scenario name (railwear scenarios) or a TOML scenario file\"><Start value=\"{DEFAULT_SCENARIO}\"/></String>\n"
+    ));
+    x.push_str(&format!(
+        "    <Float64 name=\"speed\" valueReference=\"{VR_SPEED}\" causality=\"parameter\" variability=\"fixed\" unit=\"m/s\" min=\"0\" start=\"0\" description=\"vehicle speed v; 0: the scenario's\"/>\n"
+    ));
+    x.push_str(&format!(
+        "    <Float64 name=\"load\" valueReference=\"{VR_LOAD}\" causality=\"parameter\" variability=\"fixed\" unit=\"N\" min=\"0\" start=\"0\" description=\"static wheel load P; 0: the scenario's\"/>\n"
+    ));
+    x.push_str(&format!(
+        "    <Boolean name=\"external_control\" valueReference=\"{VR_EXTERNAL}\" causality=\"parameter\" variability=\"fixed\" start=\"false\" description=\"every device takes its current demand from the input i_des instead of its built-in law\"/>\n"
+    ));
+    x.push_str(&format!(
+        "    <String name=\"integrator\" valueReference=\"{VR_METHOD}\" causality=\"parameter\" variability=\"fixed\" description=\"rk4, dopri5, implicit-euler or cvode; empty: the scenario's\"><Start value=\"\"/></String>\n"
+    ));
+    x.push_str(&format!(
+        "    <Float64 name=\"rtol\" valueReference=\"{VR_RTOL}\" causality=\"parameter\" variability=\"fixed\" min=\"0\" start=\"0\" description=\"relative tolerance of the integrator; 0: the scenario's\"/>\n"
+    ));
+    for (vr, name, unit, what) in [
+        (
+            VR_B_MIN,
+            "device_b_min",
+            "N.s/m",
+            "minimum damping b_min of the first device (0 without device)",
+        ),
+        (
+            VR_B_MAX,
+            "device_b_max",
+            "N.s/m",
+            "maximum damping b_max of the first device (0 without device)",
+        ),
+        (
+            VR_I_MAX,
+            "device_i_max",
+            "A",
+            "maximum current i_max of the first device (0 without device)",
+        ),
+    ] {
+        x.push_str(&format!(
+            "    <Float64 name=\"{name}\" valueReference=\"{vr}\" causality=\"calculatedParameter\" variability=\"fixed\" unit=\"{unit}\" description=\"{what}\"/>\n"
+        ));
+    }
+    x.push_str(&format!(
+        "    <Float64 name=\"i_des\" valueReference=\"{VR_DEMAND}\" causality=\"input\" variability=\"continuous\" unit=\"A\" start=\"0\" description=\"current demand of the devices with external control, held over a communication step (clamped to [0, i_max])\"/>\n"
+    ));
+    for (k, (name, unit, description)) in OUTPUTS.iter().enumerate() {
+        let vr = VR_OUTPUTS + k as Vr;
+        let unit = if *unit == "1" {
+            String::new()
+        } else {
+            format!(" unit=\"{unit}\"")
+        };
+        x.push_str(&format!(
+            "    <Float64 name=\"{name}\" valueReference=\"{vr}\" causality=\"output\" variability=\"continuous\"{unit} description=\"{description}\"/>\n"
+        ));
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+    for k in 0..OUTPUTS.len() {
+        x.push_str(&format!(
+            "    <Output valueReference=\"{}\"/>\n",
+            VR_OUTPUTS + k as Vr
+        ));
+    }
+    for vr in [VR_B_MIN, VR_B_MAX, VR_I_MAX]
+        .into_iter()
+        .chain((0..OUTPUTS.len()).map(|k| VR_OUTPUTS + k as Vr))
+    {
+        x.push_str(&format!("    <InitialUnknown valueReference=\"{vr}\"/>\n"));
+    }
+    x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}
+
+/// The parameters of an instance.
+#[derive(Debug, Clone, PartialEq)]
+struct Parameters {
+    scenario: String,
+    speed: f64,
+    load: f64,
+    external: bool,
+    method: String,
+    rtol: f64,
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Self {
+            scenario: DEFAULT_SCENARIO.to_string(),
+            speed: 0.0,
+            load: 0.0,
+            external: false,
+            method: String::new(),
+            rtol: 0.0,
+        }
+    }
+}
+
+/// Where an instance is in the FMI life cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Instantiated,
+    Initialisation,
+    Step,
+    Terminated,
+}
+
+/// One FMU instance.
+struct Instance {
+    name: CString,
+    environment: *mut c_void,
+    log: LogMessage,
+    parameters: Parameters,
+    demand: f64,
+    start_time: f64,
+    mode: Mode,
+    run: Option<Run>,
+    /// The first device's b_min, b_max [N s/m] and i_max [A].
+    device: Option<[f64; 3]>,
+    /// Output indices into the plant's outputs, for [`OUTPUTS`].
+    output_index: Vec<usize>,
+    /// The strings handed out by `fmi3GetString`, valid until the next call.
+    strings: Vec<CString>,
+}
+
+/// A saved FMU state.
+struct SavedState {
+    snapshot: Snapshot,
+    demand: f64,
+}
+
+impl Instance {
+    fn log_error(&self, message: &str) {
+        if let Some(log) = self.log {
+            let full = format!("{}: {message}", self.name.to_string_lossy());
+            let text = CString::new(full.replace('\0', " ")).unwrap_or_default();
+            // SAFETY: the callback and environment came from the importer,
+            // which keeps them valid for the instance's life.
+            unsafe {
+                log(
+                    self.environment,
+                    FMI3_ERROR,
+                    c"logStatusError".as_ptr(),
+                    text.as_ptr(),
+                );
+            }
+        }
+    }
+
+    fn build(&mut self) -> Result<(), String> {
+        let p = &self.parameters;
+        let mut scenario = engine::load_scenario(&p.scenario).map_err(|e| e.to_string())?;
+        if p.speed != 0.0 {
+            engine::set_speed(&mut scenario, p.speed).map_err(|e| e.to_string())?;
+        }
+        if p.load != 0.0 {
+            engine::set_load(&mut scenario, p.load).map_err(|e| e.to_string())?;
+        }
+        if p.external {
+            engine::set_external_control(&mut scenario);
+        }
+        let handle = PlantHandle::new(&scenario).map_err(|e| e.to_string())?;
+        let settings = Settings {
+            method: (!p.method.is_empty()).then(|| p.method.clone()),
+            rtol: (p.rtol != 0.0).then_some(p.rtol),
+            atol: None,
+            step: None,
+        };
+        let mut run = Run::new(&handle, &settings).map_err(|e| e.to_string())?;
+        run.set_current_demand(self.demand)
+            .map_err(|e| e.to_string())?;
+        if self.start_time > 0.0 {
+            run.advance_to(self.start_time).map_err(|e| e.to_string())?;
+        }
+        self.output_index = OUTPUTS
+            .iter()
+            .map(|(n, _, _)| engine::find(handle.plant.output_names(), n, "output"))
+            .collect::<Result<_, _>>()
+            .map_err(|e| e.to_string())?;
+        self.device = scenario
+            .model
+            .track
+            .segments
+            .iter()
+            .find_map(|s| s.device.as_ref())
+            .map(|d| [d.damping_min, d.damping_max, d.current_max]);
+        self.run = Some(run);
+        Ok(())
+    }
+
+    fn ensure_run(&mut self) -> Result<&mut Run, String> {
+        if self.run.is_none() {
+            self.build()?;
+        }
+        self.run
+            .as_mut()
+            .ok_or_else(|| "the run could not be built".to_string())
+    }
+
+    fn get_f64(&mut self, vr: Vr) -> Result<f64, String> {
+        Ok(match vr {
+            VR_TIME => self.run.as_ref().map_or(self.start_time, Run::time),
+            VR_SPEED => self.parameters.speed,
+            VR_LOAD => self.parameters.load,
+            VR_RTOL => self.parameters.rtol,
+            VR_DEMAND => self.demand,
+            VR_B_MIN | VR_B_MAX | VR_I_MAX => {
+                self.ensure_run()?;
+                self.device.map_or(0.0, |[b_min, b_max, i_max]| match vr {
+                    VR_B_MIN => b_min,
+                    VR_B_MAX => b_max,
+                    _ => i_max,
+                })
+            }
+            _ if (VR_OUTPUTS..VR_OUTPUTS + OUTPUTS.len() as Vr).contains(&vr) => {
+                let k = (vr - VR_OUTPUTS) as usize;
+                self.ensure_run()?;
+                let index = self.output_index[k];
+                self.run.as_ref().map_or(f64::NAN, |r| r.outputs()[index])
+            }
+            _ => return Err(format!("no Float64 variable with value reference {vr}")),
+        })
+    }
+
+    fn parameters_settable(&self) -> Result<(), String> {
+        if matches!(self.mode, Mode::Instantiated | Mode::Initialisation) {
+            Ok(())
+        } else {
+            Err("parameters are fixed after initialisation".to_string())
+        }
+    }
+
+    fn set_f64(&mut self, vr: Vr, value: f64) -> Result<(), String> {
+        let nonnegative = |name: &str| {
+            if value.is_finite() && value >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{name} = {value} is out of range: expected 0 (the scenario's) or a finite number > 0"
+                ))
+            }
+        };
+        match vr {
+            VR_SPEED | VR_LOAD | VR_RTOL => {
+                self.parameters_settable()?;
+                nonnegative(match vr {
+                    VR_SPEED => "speed",
+                    VR_LOAD => "load",
+                    _ => "rtol",
+                })?;
+                match vr {
+                    VR_SPEED => self.parameters.speed = value,
+                    VR_LOAD => self.parameters.load = value,
+                    _ => self.parameters.rtol = value,
+                }
+                self.run = None;
+            }
+            VR_DEMAND => {
+                if !value.is_finite() {
+                    return Err(format!("i_des = {value} is not a finite current [A]"));
+                }
+                self.demand = value;
+            }
+            _ => return Err(format!("no settable Float64 with value reference {vr}")),
+        }
+        Ok(())
+    }
+}
+
+/// Runs `f` on the instance, logging its error and catching any panic.
+///
+/// # Safety
+/// `instance` is null or came from `fmi3InstantiateCoSimulation`.
+unsafe fn with(
+    instance: *mut c_void,
+    f: impl FnOnce(&mut Instance) -> Result<(), String>,
+) -> Fmi3Status {
+    // SAFETY: a non-null instance is one of ours, not freed.
+    let Some(inst) = (unsafe { instance.cast::<Instance>().as_mut() }) else {
+        return FMI3_ERROR;
+    };
+    match catch_unwind(AssertUnwindSafe(|| f(inst))) {
+        Ok(Ok(())) => FMI3_OK,
+        Ok(Err(message)) => {
+            inst.log_error(&message);
+            FMI3_ERROR
+        }
+        Err(_) => {
+            inst.log_error("internal error (panic) in railwear");
+            FMI3_ERROR
+        }
+    }
+}
+
+/// # Safety
+/// `p` is null or valid for `n` reads.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Result<&'a [T], String> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        return Err("null array".to_string());
+    }
+    // SAFETY: non-null and `n` long by the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// # Safety
+/// `p` is null or valid for `n` writes.
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Result<&'a mut [T], String> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        return Err("null array".to_string());
+    }
+    // SAFETY: non-null and `n` long by the caller's contract.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+fn same_length(n_vr: usize, n_values: usize) -> Result<(), String> {
+    if n_vr == n_values {
+        Ok(())
+    } else {
+        Err(format!(
+            "{n_values} values for {n_vr} value references (every variable here is a scalar)"
+        ))
+    }
+}
+
+/// `fmi3GetVersion`: `"3.0"`.
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi3GetVersion() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+/// `fmi3SetDebugLogging`: errors are always logged; nothing else is.
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi3SetDebugLogging(
+    _instance: *mut c_void,
+    _logging_on: bool,
+    _n_categories: usize,
+    _categories: *const *const c_char,
+) -> Fmi3Status {
+    FMI3_OK
+}
+
+/// `fmi3InstantiateCoSimulation`. Null for a wrong instantiation token;
+/// intermediate update and event mode are not provided.
+///
+/// # Safety
+/// The strings are null or NUL-terminated; the callback is null or valid.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+    instance_name: *const c_char,
+    instantiation_token: *const c_char,
+    _resource_path: *const c_char,
+    _visible: bool,
+    _logging_on: bool,
+    event_mode_used: bool,
+    _early_return_allowed: bool,
+    _required_intermediate_variables: *const Vr,
+    _n_required_intermediate_variables: usize,
+    instance_environment: *mut c_void,
+    log_message: LogMessage,
+    _intermediate_update: *mut c_void,
+) -> *mut c_void {
+    let made = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: NUL-terminated by the importer when not null.
+        let text = |p: *const c_char| (!p.is_null()).then(|| unsafe { CStr::from_ptr(p) });
+        let name = text(instance_name).map(CStr::to_owned).unwrap_or_default();
+        let inst = Instance {
+            name,
+            environment: instance_environment,
+            log: log_message,
+            parameters: Parameters::default(),
+            demand: 0.0,
+            start_time: 0.0,
+            mode: Mode::Instantiated,
+            run: None,
+            device: None,
+            output_index: Vec::new(),
+            strings: Vec::new(),
+        };
+        let token_ok =
+            text(instantiation_token).and_then(|t| t.to_str().ok()) == Some(INSTANTIATION_TOKEN);
+        if !token_ok {
+            inst.log_error(&format!(
+                "wrong instantiation token: this binary is {INSTANTIATION_TOKEN}"
+            ));
+            return std::ptr::null_mut();
+        }
+        if event_mode_used {
+            inst.log_error("event mode is not supported (hasEventMode = false)");
+            return std::ptr::null_mut();
+        }
+        Box::into_raw(Box::new(inst)).cast::<c_void>()
+    }));
+    made.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi3FreeInstance`.
+///
+/// # Safety
+/// `instance` is null or a live instance, not used afterwards.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3FreeInstance(instance: *mut c_void) {
+    if !instance.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: made by Box::into_raw in instantiate, freed once.
+            drop(unsafe { Box::from_raw(instance.cast::<Instance>()) });
+        }));
+    }
+}
+
+/// `fmi3EnterInitializationMode`: the start time is kept (the run starts
+/// at the static equilibrium at t = 0 and is advanced to it); the
+/// tolerance argument is not used (the `rtol` parameter is the
+/// integrator's).
+///
+/// # Safety
+/// `instance` is null or a live instance.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterInitializationMode(
+    instance: *mut c_void,
+    _tolerance_defined: bool,
+    _tolerance: f64,
+    start_time: f64,
+    _stop_time_defined: bool,
+    _stop_time: f64,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            if !(start_time.is_finite() && start_time >= 0.0) {
+                return Err(format!(
+                    "start time {start_time} is out of range: expected a finite time >= 0 [s]"
+                ));
+            }
+            i.start_time = start_time;
+            i.run = None;
+            i.mode = Mode::Initialisation;
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3ExitInitializationMode`: builds the run.
+///
+/// # Safety
+/// `instance` is null or a live instance.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3ExitInitializationMode(instance: *mut c_void) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            i.ensure_run()?;
+            i.mode = Mode::Step;
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3EnterStepMode` (nothing to do: there is no event mode).
+///
+/// # Safety
+/// `instance` is null or a live instance.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3EnterStepMode(instance: *mut c_void) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe { with(instance, |_| Ok(())) }
+}
+
+/// `fmi3Terminate`.
+///
+/// # Safety
+/// `instance` is null or a live instance.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3Terminate(instance: *mut c_void) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            i.mode = Mode::Terminated;
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3Reset`: back to the state after instantiation (default parameters).
+///
+/// # Safety
+/// `instance` is null or a live instance.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3Reset(instance: *mut c_void) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            i.parameters = Parameters::default();
+            i.demand = 0.0;
+            i.start_time = 0.0;
+            i.run = None;
+            i.mode = Mode::Instantiated;
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3DoStep`: holds the input over the step and advances the plant's
+/// integrator from `current_communication_point` to
+/// `current_communication_point + communication_step_size` \[s\].
+///
+/// # Safety
+/// `instance` is null or a live instance; the out pointers null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3DoStep(
+    instance: *mut c_void,
+    current_communication_point: f64,
+    communication_step_size: f64,
+    _no_set_fmu_state_prior_to_current_point: bool,
+    event_handling_needed: *mut bool,
+    terminate_simulation: *mut bool,
+    early_return: *mut bool,
+    last_successful_time: *mut f64,
+) -> Fmi3Status {
+    for p in [event_handling_needed, terminate_simulation, early_return] {
+        if !p.is_null() {
+            // SAFETY: writable by the importer's contract.
+            unsafe { p.write(false) };
+        }
+    }
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            if i.mode != Mode::Step {
+                return Err("fmi3DoStep outside step mode".to_string());
+            }
+            let demand = i.demand;
+            let run = i.ensure_run()?;
+            let t = run.time();
+            let tol = 1e-9 * t.abs().max(communication_step_size.abs()).max(1e-12);
+            if (current_communication_point - t).abs() > tol {
+                return Err(format!(
+                    "currentCommunicationPoint {current_communication_point} is not the FMU's time {t} [s]"
+                ));
+            }
+            if !(communication_step_size.is_finite() && communication_step_size > 0.0) {
+                return Err(format!(
+                    "communicationStepSize {communication_step_size} is out of range: expected a finite step > 0 [s]"
+                ));
+            }
+            run.set_current_demand(demand).map_err(|e| e.to_string())?;
+            let result = run
+                .advance_to(current_communication_point + communication_step_size)
+                .map_err(|e| e.to_string());
+            if !last_successful_time.is_null() {
+                // SAFETY: writable by the importer's contract.
+                last_successful_time.write(run.time());
+            }
+            result
+        })
+    }
+}
+
+/// `fmi3GetFloat64`.
+///
+/// # Safety
+/// `instance` is null or live; the arrays null or of the lengths given.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetFloat64(
+    instance: *mut c_void,
+    value_references: *const Vr,
+    n_value_references: usize,
+    values: *mut f64,
+    n_values: usize,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            same_length(n_value_references, n_values)?;
+            let vrs = slice(value_references, n_value_references)?;
+            let out = slice_mut(values, n_values)?;
+            for (v, &vr) in out.iter_mut().zip(vrs) {
+                *v = i.get_f64(vr)?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3SetFloat64`.
+///
+/// # Safety
+/// `instance` is null or live; the arrays null or of the lengths given.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetFloat64(
+    instance: *mut c_void,
+    value_references: *const Vr,
+    n_value_references: usize,
+    values: *const f64,
+    n_values: usize,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            same_length(n_value_references, n_values)?;
+            let vrs = slice(value_references, n_value_references)?;
+            let vals = slice(values, n_values)?;
+            for (&vr, &v) in vrs.iter().zip(vals) {
+                i.set_f64(vr, v)?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3GetBoolean`.
+///
+/// # Safety
+/// `instance` is null or live; the arrays null or of the lengths given.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetBoolean(
+    instance: *mut c_void,
+    value_references: *const Vr,
+    n_value_references: usize,
+    values: *mut bool,
+    n_values: usize,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            same_length(n_value_references, n_values)?;
+            let vrs = slice(value_references, n_value_references)?;
+            let out = slice_mut(values, n_values)?;
+            for (v, &vr) in out.iter_mut().zip(vrs) {
+                if vr != VR_EXTERNAL {
+                    return Err(format!("no Boolean variable with value reference {vr}"));
+                }
+                *v = i.parameters.external;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3SetBoolean`.
+///
+/// # Safety
+/// `instance` is null or live; the arrays null or of the lengths given.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetBoolean(
+    instance: *mut c_void,
+    value_references: *const Vr,
+    n_value_references: usize,
+    values: *const bool,
+    n_values: usize,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            same_length(n_value_references, n_values)?;
+            let vrs = slice(value_references, n_value_references)?;
+            let vals = slice(values, n_values)?;
+            for (&vr, &v) in vrs.iter().zip(vals) {
+                if vr != VR_EXTERNAL {
+                    return Err(format!("no Boolean variable with value reference {vr}"));
+                }
+                i.parameters_settable()?;
+                i.parameters.external = v;
+                i.run = None;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3GetString`: the pointers stay valid until the next call on the instance.
+///
+/// # Safety
+/// `instance` is null or live; the arrays null or of the lengths given.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetString(
+    instance: *mut c_void,
+    value_references: *const Vr,
+    n_value_references: usize,
+    values: *mut *const c_char,
+    n_values: usize,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            same_length(n_value_references, n_values)?;
+            let vrs = slice(value_references, n_value_references)?;
+            let out = slice_mut(values, n_values)?;
+            i.strings.clear();
+            for &vr in vrs {
+                let s = match vr {
+                    VR_SCENARIO => &i.parameters.scenario,
+                    VR_METHOD => &i.parameters.method,
+                    _ => return Err(format!("no String variable with value reference {vr}")),
+                };
+                i.strings
+                    .push(CString::new(s.as_str()).map_err(|e| e.to_string())?);
+            }
+            for (v, s) in out.iter_mut().zip(&i.strings) {
+                *v = s.as_ptr();
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3SetString`.
+///
+/// # Safety
+/// `instance` is null or live; the arrays null or of the lengths given,
+/// each string NUL-terminated.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetString(
+    instance: *mut c_void,
+    value_references: *const Vr,
+    n_value_references: usize,
+    values: *const *const c_char,
+    n_values: usize,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            same_length(n_value_references, n_values)?;
+            let vrs = slice(value_references, n_value_references)?;
+            let vals = slice(values, n_values)?;
+            for (&vr, &p) in vrs.iter().zip(vals) {
+                if p.is_null() {
+                    return Err(format!("null string for value reference {vr}"));
+                }
+                let s = CStr::from_ptr(p)
+                    .to_str()
+                    .map_err(|_| format!("value reference {vr}: not UTF-8"))?
+                    .to_string();
+                i.parameters_settable()?;
+                match vr {
+                    VR_SCENARIO => i.parameters.scenario = s,
+                    VR_METHOD => i.parameters.method = s,
+                    _ => return Err(format!("no String variable with value reference {vr}")),
+                }
+                i.run = None;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3GetFMUState`: saves time, state vector and inputs (a new state
+/// when `*state` is null, else overwrites it).
+///
+/// # Safety
+/// `instance` is null or live; `state` null or writable, `*state` null or
+/// one of this instance's saved states.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3GetFMUState(
+    instance: *mut c_void,
+    state: *mut *mut c_void,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            if state.is_null() {
+                return Err("null FMUState pointer".to_string());
+            }
+            let demand = i.demand;
+            let snapshot = i.ensure_run()?.snapshot();
+            let saved = SavedState { snapshot, demand };
+            let old = state.read().cast::<SavedState>();
+            if old.is_null() {
+                state.write(Box::into_raw(Box::new(saved)).cast::<c_void>());
+            } else {
+                *old = saved;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `fmi3SetFMUState`: restores a saved state; the integrator restarts there.
+///
+/// # Safety
+/// `instance` is null or live; `state` one of its saved states.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3SetFMUState(instance: *mut c_void, state: *mut c_void) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |i| {
+            let Some(saved) = state.cast::<SavedState>().as_ref() else {
+                return Err("null FMUState".to_string());
+            };
+            i.demand = saved.demand;
+            i.ensure_run()?
+                .restore(&saved.snapshot)
+                .map_err(|e| e.to_string())
+        })
+    }
+}
+
+/// `fmi3FreeFMUState`: frees `*state` and sets it to null.
+///
+/// # Safety
+/// `instance` is null or live; `state` null or writable, `*state` null or
+/// a saved state not freed yet.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn fmi3FreeFMUState(
+    instance: *mut c_void,
+    state: *mut *mut c_void,
+) -> Fmi3Status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with(instance, |_| {
+            if state.is_null() {
+                return Ok(());
+            }
+            let p = state.read().cast::<SavedState>();
+            if !p.is_null() {
+                drop(Box::from_raw(p));
+            }
+            state.write(std::ptr::null_mut());
+            Ok(())
+        })
+    }
+}
+
+/// Exports FMI functions for capabilities `railwear.fmu` does not declare:
+/// each logs that it is not supported and returns `fmi3Error`.
+macro_rules! unsupported {
+    ($($name:ident($($arg:ident: $ty:ty),*);)*) => {$(
+        #[doc = concat!("`", stringify!($name), "`: not supported by railwear.fmu (returns `fmi3Error`).")]
+        ///
+        /// # Safety
+        /// `instance` is null or a live instance.
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn $name(instance: *mut c_void, $($arg: $ty),*) -> Fmi3Status {
+            $(let _ = $arg;)*
+            // SAFETY: forwarded contract.
+            unsafe {
+                with(instance, |_| {
+                    Err(concat!(stringify!($name), " is not supported by railwear.fmu").to_string())
+                })
+            }
+        }
+    )*};
+}
+
+unsupported! {
+    fmi3EnterEventMode();
+    fmi3GetFloat32(vr: *const Vr, n: usize, v: *mut f32, nv: usize);
+    fmi3GetInt8(vr: *const Vr, n: usize, v: *mut i8, nv: usize);
+    fmi3GetUInt8(vr: *const Vr, n: usize, v: *mut u8, nv: usize);
+    fmi3GetInt16(vr: *const Vr, n: usize, v: *mut i16, nv: usize);
+    fmi3GetUInt16(vr: *const Vr, n: usize, v: *mut u16, nv: usize);
+    fmi3GetInt32(vr: *const Vr, n: usize, v: *mut i32, nv: usize);
+    fmi3GetUInt32(vr: *const Vr, n: usize, v: *mut u32, nv: usize);
+    fmi3GetInt64(vr: *const Vr, n: usize, v: *mut i64, nv: usize);
+    fmi3GetUInt64(vr: *const Vr, n: usize, v: *mut u64, nv: usize);
+    fmi3GetBinary(vr: *const Vr, n: usize, sizes: *mut usize, v: *mut *const u8, nv: usize);
+    fmi3GetClock(vr: *const Vr, n: usize, v: *mut bool);
+    fmi3SetFloat32(vr: *const Vr, n: usize, v: *const f32, nv: usize);
+    fmi3SetInt8(vr: *const Vr, n: usize, v: *const i8, nv: usize);
+    fmi3SetUInt8(vr: *const Vr, n: usize, v: *const u8, nv: usize);
+    fmi3SetInt16(vr: *const Vr, n: usize, v: *const i16, nv: usize);
+    fmi3SetUInt16(vr: *const Vr, n: usize, v: *const u16, nv: usize);
+    fmi3SetInt32(vr: *const Vr, n: usize, v: *const i32, nv: usize);
+    fmi3SetUInt32(vr: *const Vr, n: usize, v: *const u32, nv: usize);
+    fmi3SetInt64(vr: *const Vr, n: usize, v: *const i64, nv: usize);
+    fmi3SetUInt64(vr: *const Vr, n: usize, v: *const u64, nv: usize);
+    fmi3SetBinary(vr: *const Vr, n: usize, sizes: *const usize, v: *const *const u8, nv: usize);
+    fmi3SetClock(vr: *const Vr, n: usize, v: *const bool);
+    fmi3GetNumberOfVariableDependencies(vr: Vr, n: *mut usize);
+    fmi3GetVariableDependencies(dependent: Vr, e1: *mut usize, ind: *mut Vr, e2: *mut usize, kinds: *mut i32, n: usize);
+    fmi3SerializedFMUStateSize(state: *mut c_void, size: *mut usize);
+    fmi3SerializeFMUState(state: *mut c_void, bytes: *mut u8, size: usize);
+    fmi3DeserializeFMUState(bytes: *const u8, size: usize, state: *mut *mut c_void);
+    fmi3GetDirectionalDerivative(u: *const Vr, nu: usize, k: *const Vr, nk: usize, seed: *const f64, ns: usize, s: *mut f64, nsens: usize);
+    fmi3GetAdjointDerivative(u: *const Vr, nu: usize, k: *const Vr, nk: usize, seed: *const f64, ns: usize, s: *mut f64, nsens: usize);
+    fmi3EnterConfigurationMode();
+    fmi3ExitConfigurationMode();
+    fmi3GetIntervalDecimal(vr: *const Vr, n: usize, intervals: *mut f64, q: *mut i32);
+    fmi3GetIntervalFraction(vr: *const Vr, n: usize, c: *mut u64, r: *mut u64, q: *mut i32);
+    fmi3GetShiftDecimal(vr: *const Vr, n: usize, shifts: *mut f64);
+    fmi3GetShiftFraction(vr: *const Vr, n: usize, c: *mut u64, r: *mut u64);
+    fmi3SetIntervalDecimal(vr: *const Vr, n: usize, intervals: *const f64);
+    fmi3SetIntervalFraction(vr: *const Vr, n: usize, c: *const u64, r: *const u64);
+    fmi3SetShiftDecimal(vr: *const Vr, n: usize, shifts: *const f64);
+    fmi3SetShiftFraction(vr: *const Vr, n: usize, c: *const u64, r: *const u64);
+    fmi3EvaluateDiscreteStates();
+    fmi3UpdateDiscreteStates(a: *mut bool, b: *mut bool, c: *mut bool, d: *mut bool, e: *mut bool, t: *mut f64);
+    fmi3EnterContinuousTimeMode();
+    fmi3CompletedIntegratorStep(no_set: bool, enter_event: *mut bool, terminate: *mut bool);
+    fmi3SetTime(time: f64);
+    fmi3SetContinuousStates(x: *const f64, n: usize);
+    fmi3GetContinuousStateDerivatives(dx: *mut f64, n: usize);
+    fmi3GetEventIndicators(z: *mut f64, n: usize);
+    fmi3GetContinuousStates(x: *mut f64, n: usize);
+    fmi3GetNominalsOfContinuousStates(x: *mut f64, n: usize);
+    fmi3GetNumberOfEventIndicators(n: *mut usize);
+    fmi3GetNumberOfContinuousStates(n: *mut usize);
+    fmi3GetOutputDerivatives(vr: *const Vr, n: usize, orders: *const i32, v: *mut f64, nv: usize);
+    fmi3ActivateModelPartition(clock: Vr, time: f64);
+}
+
+/// `fmi3InstantiateModelExchange`: not supported (co-simulation only); null.
+#[unsafe(no_mangle)]
+pub extern "C" fn fmi3InstantiateModelExchange(
+    _instance_name: *const c_char,
+    _instantiation_token: *const c_char,
+    _resource_path: *const c_char,
+    _visible: bool,
+    _logging_on: bool,
+    _instance_environment: *mut c_void,
+    _log_message: LogMessage,
+) -> *mut c_void {
+    std::ptr::null_mut()
+}
+
+/// `fmi3InstantiateScheduledExecution`: not supported (co-simulation only); null.
+#[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
+pub extern "C" fn fmi3InstantiateScheduledExecution(
+    _instance_name: *const c_char,
+    _instantiation_token: *const c_char,
+    _resource_path: *const c_char,
+    _visible: bool,
+    _logging_on: bool,
+    _instance_environment: *mut c_void,
+    _log_message: LogMessage,
+    _clock_update: *mut c_void,
+    _lock_preemption: *mut c_void,
+    _unlock_preemption: *mut c_void,
+) -> *mut c_void {
+    std::ptr::null_mut()
+}
+
+/// Writes `railwear.fmu` content for the caller (used by `make fmu`): the
+/// model description with the default scenario's output step and duration.
+///
+/// # Errors
+/// The default scenario cannot be loaded (a bug).
+pub fn default_model_description() -> Result<String, engine::CapiError> {
+    let scenario = engine::load_scenario(DEFAULT_SCENARIO)?;
+    let handle = PlantHandle::new(&scenario)?;
+    let (dt, n) = handle.output_grid();
+    Ok(model_description(dt, (n - 1) as f64 * dt))
+}

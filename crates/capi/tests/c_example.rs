@@ -1,0 +1,180 @@
+//! The C programs, compiled with the system C compiler against the header
+//! and the cdylib that cargo built for these tests.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use railwear_sim::{Scenario, run_plant};
+
+/// `target/<profile>`, where cargo puts `librailwear_capi.so` (the test
+/// binary lives in its `deps/`).
+fn library_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().unwrap().parent().unwrap().to_path_buf()
+}
+
+fn repository() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Compiles `source` into the test's temporary folder and returns the executable.
+fn compile(source: &Path, name: &str) -> PathBuf {
+    let lib = library_dir();
+    assert!(
+        lib.join("librailwear_capi.so").is_file(),
+        "no librailwear_capi.so in {}",
+        lib.display()
+    );
+    let out = std::env::temp_dir().join(format!("railwear-capi-{}-{name}", std::process::id()));
+    let status = Command::new("cc")
+        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-O1", "-g"])
+        .arg("-I")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("include"))
+        .arg(source)
+        .arg("-L")
+        .arg(&lib)
+        .arg("-lrailwear_capi")
+        .arg(format!("-Wl,-rpath,{}", lib.display()))
+        .arg("-o")
+        .arg(&out)
+        .status()
+        .expect("the system C compiler `cc`");
+    assert!(status.success(), "cc failed on {}", source.display());
+    out
+}
+
+/// `(xi, N, w)` in the E4 window from the command line's own run function.
+fn rust_window() -> Vec<[f64; 3]> {
+    let scenario = Scenario::builtin("paper-e4").unwrap();
+    let plant = railwear_model::Plant::new(&scenario.model).unwrap();
+    let [xi, n, w] = ["xi", "N", "w"].map(|s| plant.output_index(s).unwrap());
+    let [lo, hi] = scenario.run.window;
+    let mut rows = Vec::new();
+    let mut observer = |_t: f64, out: &[f64]| {
+        if out[xi] >= lo && out[xi] <= hi {
+            rows.push([out[xi], out[n], out[w]]);
+        }
+        Ok(())
+    };
+    run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer)).unwrap();
+    rows
+}
+
+/// `examples/c/e4_window.c` prints the E4 window's xi, N and w with %.17g;
+/// read back, every number equals the Rust run's bit for bit (2001
+/// samples, 5 m to 7 m at 1 mm).
+#[test]
+fn c_example_reproduces_the_rust_e4_window_bit_for_bit() {
+    let exe = compile(&repository().join("examples/c/e4_window.c"), "e4_window");
+    let output = Command::new(&exe).output().unwrap();
+    let _ = std::fs::remove_file(&exe);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("unknown scenario"), "{stderr}");
+    let c: Vec<[f64; 3]> = String::from_utf8(output.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: Vec<f64> = l.split(' ').map(|x| x.parse().unwrap()).collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let rust = rust_window();
+    assert_eq!(c.len(), 2001);
+    assert_eq!(c.len(), rust.len());
+    for (a, b) in c.iter().zip(&rust) {
+        for j in 0..3 {
+            assert_eq!(a[j].to_bits(), b[j].to_bits(), "{a:?} vs {b:?}");
+        }
+    }
+}
+
+/// Creates and frees every handle three times and takes every error path
+/// under valgrind's memcheck: no definite or indirect leaks, no invalid
+/// access. Skipped (with a message) where valgrind is not installed.
+#[test]
+fn create_destroy_under_valgrind_leaks_nothing() {
+    if Command::new("valgrind").arg("--version").output().is_err() {
+        eprintln!("skipped: valgrind is not installed (apt-get install valgrind)");
+        return;
+    }
+    let exe = compile(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/create_destroy.c"),
+        "create_destroy",
+    );
+    let output = Command::new("valgrind")
+        .args([
+            "--leak-check=full",
+            "--errors-for-leak-kinds=definite,indirect",
+            "--error-exitcode=99",
+        ])
+        .arg(&exe)
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&exe);
+    let report = String::from_utf8_lossy(&output.stderr);
+    eprintln!("{report}");
+    assert!(output.status.success(), "valgrind found errors:\n{report}");
+    assert_eq!(String::from_utf8_lossy(&output.stdout).trim(), "ok");
+    assert!(
+        report.contains("definitely lost: 0 bytes")
+            || report.contains("All heap blocks were freed"),
+        "{report}"
+    );
+}
+
+/// The C example in the README's "As a library" section compiles and
+/// prints the normal force at 0.1 s, which equals the Rust run's to the
+/// 6 digits it prints.
+#[test]
+fn readme_c_example_compiles_and_runs() {
+    let readme = std::fs::read_to_string(repository().join("README.md")).unwrap();
+    let section = readme
+        .split("### From C")
+        .nth(1)
+        .expect("README has a `### From C` section");
+    let code = section
+        .split("```c\n")
+        .nth(1)
+        .and_then(|s| s.split("```").next())
+        .expect("a ```c block in the section");
+    let source = std::env::temp_dir().join(format!("railwear-readme-{}.c", std::process::id()));
+    std::fs::write(&source, code).unwrap();
+    let exe = compile(&source, "readme");
+    let output = Command::new(&exe).output().unwrap();
+    let _ = std::fs::remove_file(&exe);
+    let _ = std::fs::remove_file(&source);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let stdout = String::from_utf8(output.stdout).unwrap();
+
+    let scenario = Scenario::builtin("paper-e4").unwrap();
+    let handle = railwear_capi::engine::PlantHandle::new(&scenario).unwrap();
+    let mut run =
+        railwear_capi::engine::Run::new(&handle, &railwear_capi::engine::Settings::default())
+            .unwrap();
+    run.advance_to(0.1).unwrap();
+    let n = run.outputs()[handle.plant.output_index("N").unwrap()];
+    // C's %.6g of the same number.
+    let expected = format!("N(0.1 s) = {} N", six_significant(n));
+    assert_eq!(stdout.trim(), expected);
+}
+
+/// `v` with 6 significant digits, trailing zeros removed (C's `%.6g` for
+/// magnitudes between 1e-4 and 1e6).
+fn six_significant(v: f64) -> String {
+    let digits = 5 - v.abs().log10().floor() as i32;
+    let s = format!("{:.*}", digits.max(0) as usize, v);
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
