@@ -59,8 +59,9 @@ fmu: deps
 	python3 scripts/package-fmu.py target/fmu/modelDescription.xml target/fmu/railwear.so \
 		docs/embedding.md railwear.fmu
 
-# FMPy validates the FMU and co-simulates it against the command line's E4 run.
+# FMPy validates the FMU and co-simulates it against the E4 run of
+# railwear_sim::run_plant (what `railwear simulate` runs).
 fmu-test: fmu venv
-	$(CARGO) run -q -p railwear-cli --profile test -- simulate --scenario paper-e4 --out target/fmu/cli-e4 >/dev/null
+	$(CARGO) run -q -p railwear-capi --profile test --example e4_reference -- target/fmu/e4-reference.csv
 	$(VENV)/bin/fmpy validate railwear.fmu
-	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/cli-e4/timeseries.csv
+	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/e4-reference.csv

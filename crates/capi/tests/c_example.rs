@@ -19,7 +19,11 @@ fn repository() -> PathBuf {
 
 /// Compiles `source` into the test's temporary folder and returns the executable.
 fn compile(source: &Path, name: &str) -> PathBuf {
-    let lib = library_dir();
+    compile_against(source, name, &library_dir())
+}
+
+/// As [`compile`], linked against the library in `lib`.
+fn compile_against(source: &Path, name: &str, lib: &Path) -> PathBuf {
     assert!(
         lib.join("librailwear_capi.so").is_file(),
         "no librailwear_capi.so in {}",
@@ -32,7 +36,7 @@ fn compile(source: &Path, name: &str) -> PathBuf {
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("include"))
         .arg(source)
         .arg("-L")
-        .arg(&lib)
+        .arg(lib)
         .arg("-lrailwear_capi")
         .arg(format!("-Wl,-rpath,{}", lib.display()))
         .arg("-o")
@@ -102,9 +106,26 @@ fn create_destroy_under_valgrind_leaks_nothing() {
         eprintln!("skipped: valgrind is not installed (apt-get install valgrind)");
         return;
     }
-    let exe = compile(
+    // valgrind reads the debug information of every library it loads:
+    // a copy without it (about 100 MB less) starts in seconds.
+    let stripped = std::env::temp_dir().join(format!("railwear-capi-{}-lib", std::process::id()));
+    std::fs::create_dir_all(&stripped).unwrap();
+    let lib = stripped.join("librailwear_capi.so");
+    let status = Command::new("strip")
+        .arg("--strip-debug")
+        .arg("-o")
+        .arg(&lib)
+        .arg(library_dir().join("librailwear_capi.so"))
+        .status();
+    let lib_dir = if status.is_ok_and(|s| s.success()) {
+        stripped.clone()
+    } else {
+        library_dir()
+    };
+    let exe = compile_against(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/create_destroy.c"),
         "create_destroy",
+        &lib_dir,
     );
     let output = Command::new("valgrind")
         .args([
@@ -116,6 +137,7 @@ fn create_destroy_under_valgrind_leaks_nothing() {
         .output()
         .unwrap();
     let _ = std::fs::remove_file(&exe);
+    let _ = std::fs::remove_dir_all(&stripped);
     let report = String::from_utf8_lossy(&output.stderr);
     eprintln!("{report}");
     assert!(output.status.success(), "valgrind found errors:\n{report}");

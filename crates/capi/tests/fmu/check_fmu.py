@@ -161,7 +161,7 @@ def readme_example(cli):
     a = np.max(np.abs(result["w"][window]))
     b = np.max(np.abs(cli["w"][cli_window]))
     check("the README's FMPy example runs and gives the CLI's window max of |w|",
-          abs(a - b) <= 1e-9 * b, f"{a!r} N against {b!r} N")
+          abs(a - b) <= 1e-9 * b, f"{float(a)!r} N against {float(b)!r} N")
 
 
 def main():
