@@ -655,6 +655,7 @@ pub unsafe extern "C" fn fmi3Reset(instance: *mut c_void) -> Fmi3Status {
 /// # Safety
 /// `instance` is null or a live instance; the out pointers null or writable.
 #[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn fmi3DoStep(
     instance: *mut c_void,
     current_communication_point: f64,
@@ -978,6 +979,8 @@ macro_rules! unsupported {
         /// # Safety
         /// `instance` is null or a live instance.
         #[unsafe(no_mangle)]
+        // The standard fixes the signatures.
+        #[allow(clippy::too_many_arguments)]
         pub unsafe extern "C" fn $name(instance: *mut c_void, $($arg: $ty),*) -> Fmi3Status {
             $(let _ = $arg;)*
             // SAFETY: forwarded contract.

@@ -1,6 +1,8 @@
 //! The C programs, compiled with the system C compiler against the header
 //! and the cdylib that cargo built for these tests.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -91,8 +93,8 @@ fn c_example_reproduces_the_rust_e4_window_bit_for_bit() {
     assert_eq!(c.len(), 2001);
     assert_eq!(c.len(), rust.len());
     for (a, b) in c.iter().zip(&rust) {
-        for j in 0..3 {
-            assert_eq!(a[j].to_bits(), b[j].to_bits(), "{a:?} vs {b:?}");
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(x.to_bits(), y.to_bits(), "{a:?} vs {b:?}");
         }
     }
 }

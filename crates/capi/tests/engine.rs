@@ -1,5 +1,7 @@
 //! The run behind the C ABI and the FMU against the command line's run.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use railwear_capi::engine::{PlantHandle, Run, Settings, load_scenario};
 use railwear_sim::{Scenario, run_plant};
 

@@ -1,5 +1,7 @@
 //! The committed C header is what cbindgen makes of the crate today.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::path::Path;
 
 /// Regenerates `include/railwear.h` with `cbindgen.toml` and compares it
