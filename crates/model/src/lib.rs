@@ -42,7 +42,7 @@ pub use energy::PowerTerms;
 pub use error::ModelError;
 pub use irregularity::{Harmonics, Irregularity, IrregularitySpec, Profile, Psd};
 pub use irregularity_table::HarmonicTable;
-pub use linear::{Eigenmode, Linearisation, linearise};
+pub use linear::{Eigenmode, Linearisation, WearLinearisation, linearise, wear_linearisation};
 pub use plant::{Plant, StateLayout, WearPoint};
 pub use spec::ModelSpec;
 pub use track::{Segment, SegmentSpec, Support, TrackSpec, validate_track};

@@ -176,3 +176,154 @@ pub fn linearise(plant: &Plant) -> Linearisation {
         modes,
     }
 }
+
+/// The plant linearised about steady rolling on a smooth rail, with the
+/// rail irregularity `h` as its input and the T-gamma wear number
+/// `W = |T_c s|` (MODEL.md section 8) as its output:
+///
+/// `dx/dt = A x + b_h h + b_r dh/dt`, `dW = c x + d_h h + d_r dh/dt`.
+///
+/// The input `h` enters through the contact compression
+/// `delta = z_t + h - z_w` and its rate; `W` changes with the creepage
+/// `s = eps0 - r dphi / v` and with the normal force `N`. This is what the
+/// linear corrugation-growth model needs for a time-invariant
+/// (continuously supported, passive) track: the frequency response from
+/// `h` to `W` ([`wear_response`](Self::wear_response)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WearLinearisation {
+    /// State dimension n.
+    pub dim: usize,
+    /// Vehicle speed v [m/s].
+    pub speed: f64,
+    /// The steady state the plant was linearised about.
+    pub state: Vec<f64>,
+    /// The Jacobian A, column-major `n * n` [1/s].
+    pub jacobian: Vec<f64>,
+    /// `b_h = df/dh`, per metre of irregularity.
+    pub input_h: Vec<f64>,
+    /// `b_r = df/d(dh/dt)`, per m/s of irregularity rate.
+    pub input_rate: Vec<f64>,
+    /// `c = dW/dx`, the wear number's gradient in the states.
+    pub wear_state: Vec<f64>,
+    /// `d_h = dW/dh` [J/m per m].
+    pub wear_h: f64,
+    /// `d_r = dW/d(dh/dt)` [J/m per m/s].
+    pub wear_rate: f64,
+    /// The steady wear number `W0 = |F(eps0, P) eps0|` [J/m].
+    pub steady_wear_number: f64,
+}
+
+impl WearLinearisation {
+    /// The complex wear-number response `W / h` [J/m per m of irregularity]
+    /// to a harmonic rail irregularity `h = H exp(i k xi)` of wavenumber
+    /// `k` [rad/m] passed at speed v (angular frequency `omega = v k`), in
+    /// steady state: `c (i omega - A)^-1 (b_h + i omega b_r) + d_h + i omega d_r`.
+    /// `None` if `i omega - A` is singular (an undamped mode at exactly
+    /// that frequency).
+    #[must_use]
+    pub fn wear_response(&self, wavenumber: f64) -> Option<Complex<f64>> {
+        let n = self.dim;
+        let omega = self.speed * wavenumber;
+        let iw = Complex::new(0.0, omega);
+        let m = DMatrix::from_fn(n, n, |r, c| {
+            let a = Complex::new(-self.jacobian[r + c * n], 0.0);
+            if r == c { a + iw } else { a }
+        });
+        let b = DVector::from_fn(n, |r, _| {
+            Complex::new(self.input_h[r], 0.0) + iw * self.input_rate[r]
+        });
+        let x = m.lu().solve(&b)?;
+        let mut w = Complex::new(self.wear_h, 0.0) + iw * self.wear_rate;
+        for (c, xi) in self.wear_state.iter().zip(x.iter()) {
+            w += xi * *c;
+        }
+        Some(w)
+    }
+}
+
+/// Linearises the wear number of `plant` about steady rolling on a smooth
+/// rail (see [`WearLinearisation`]).
+///
+/// # Errors
+/// [`ModelError::Conflict`] for a plant that is not time-invariant: a
+/// segment on discrete sleepers with a stiffness variation, a semi-active
+/// device (its clipped law has no linearisation), or more than one
+/// segment (the plant changes along the track).
+pub fn wear_linearisation(plant: &Plant) -> Result<WearLinearisation, crate::ModelError> {
+    let segments = plant.segments();
+    if segments.len() != 1 {
+        return Err(crate::ModelError::Conflict {
+            key: "track.segments".into(),
+            reason: "the linear growth model needs one continuously supported segment",
+        });
+    }
+    let seg = &segments[0];
+    if seg.variation != 0.0 && seg.sleeper_wavenumber != 0.0 {
+        return Err(crate::ModelError::Conflict {
+            key: "track.segments[0].support".into(),
+            reason: "the linear growth model needs continuous support (a time-invariant plant)",
+        });
+    }
+    if seg.device.is_some() {
+        return Err(crate::ModelError::Conflict {
+            key: "track.segments[0].device".into(),
+            reason: "the linear growth model needs a passive track (the device law is clipped)",
+        });
+    }
+    let l = plant.layout();
+    let n = l.dim;
+    let state = plant.unexcited_equilibrium(0.0);
+    let p = plant.point(0.0, &state, Branch::Right, Excitation::Off);
+    let mut jacobian = vec![0.0; n * n];
+    plant.jacobian_at(&p, &mut jacobian);
+    let nd = p.normal.d_compression;
+    let nr = p.normal.d_rate;
+    let fs = p.creep.d_creepage;
+    let fnl = p.creep.d_normal;
+    let radius = plant.radius();
+    let speed = plant.speed();
+    let mut input_h = vec![0.0; n];
+    let mut input_rate = vec![0.0; n];
+    // h enters only through delta = z_t + h - z_w (and its rate): the
+    // columns of the Jacobian's contact terms.
+    for (i, m) in plant.vertical_modes().iter().enumerate() {
+        input_h[2 * i + 1] = m.participation * nd / m.mass;
+        input_rate[2 * i + 1] = m.participation * nr / m.mass;
+    }
+    input_h[l.track + 1] = -nd / seg.mass;
+    input_rate[l.track + 1] = -nr / seg.mass;
+    for (j, m) in plant.torsional_modes().iter().enumerate() {
+        let c = m.participation * radius / m.mass;
+        input_h[l.torsion + 2 * j + 1] = c * fnl * nd;
+        input_rate[l.torsion + 2 * j + 1] = c * fnl * nr;
+    }
+    // W = F(s, N) s: dW = (F_s s + F) ds + F_N s dN, taken with the sign
+    // of the steady W so that it is the change of |W|.
+    let s0 = p.creepage;
+    let w0 = p.creep.force * s0;
+    let sign = if w0 < 0.0 { -1.0 } else { 1.0 };
+    let dw_ds = sign * (fs * s0 + p.creep.force);
+    let dw_dn = sign * fnl * s0;
+    let mut wear_state = vec![0.0; n];
+    for (i, m) in plant.vertical_modes().iter().enumerate() {
+        wear_state[2 * i] = -dw_dn * nd * m.participation;
+        wear_state[2 * i + 1] = -dw_dn * nr * m.participation;
+    }
+    wear_state[l.track] = dw_dn * nd;
+    wear_state[l.track + 1] = dw_dn * nr;
+    for (j, m) in plant.torsional_modes().iter().enumerate() {
+        wear_state[l.torsion + 2 * j + 1] = -dw_ds * radius * m.participation / speed;
+    }
+    Ok(WearLinearisation {
+        dim: n,
+        speed,
+        state,
+        jacobian,
+        input_h,
+        input_rate,
+        wear_state,
+        wear_h: dw_dn * nd,
+        wear_rate: dw_dn * nr,
+        steady_wear_number: w0.abs(),
+    })
+}

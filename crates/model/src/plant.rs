@@ -826,6 +826,21 @@ impl Plant {
     }
 }
 
+// The growth loop feeds each update's rail profile back as the plant's
+// irregularity: a profile held in memory rather than read from a spec.
+impl Plant {
+    /// The plant with its rail irregularity replaced by `irregularity`
+    /// (for example an in-memory [`Profile`](crate::Profile) in
+    /// [`Irregularity::Measured`]): the corrugation growth loop passes each
+    /// update's rail profile `h(xi)` \[m\] this way. The spec returned by
+    /// [`spec`](Self::spec) keeps its original irregularity entry.
+    #[must_use]
+    pub fn with_irregularity(mut self, irregularity: Irregularity) -> Self {
+        self.irregularity = irregularity;
+        self
+    }
+}
+
 /// The wear quantities at one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WearPoint {

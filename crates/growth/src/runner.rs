@@ -1,0 +1,253 @@
+//! How the growth loop runs a wheelset passage: a small trait of its own,
+//! so that any plant (the lumped 3-DOF and extended models here, a
+//! flexible track later) can carry the passages.
+
+use std::path::Path;
+
+use railwear_model::{Irregularity, ModelSpec, Plant, Profile};
+use railwear_ode::solve;
+
+use crate::error::GrowthError;
+use crate::spec::PassageIntegrator;
+
+/// A rail profile sampled on a uniform grid over the test section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileGrid {
+    /// Position of the first sample, x_a \[m\].
+    pub start: f64,
+    /// Sample spacing dx \[m\].
+    pub spacing: f64,
+    /// Rail height r(x) \[m\] (up positive: the `h` of MODEL.md).
+    pub values: Vec<f64>,
+}
+
+impl ProfileGrid {
+    /// The position of sample `i` \[m\].
+    #[must_use]
+    pub fn x(&self, i: usize) -> f64 {
+        self.start + i as f64 * self.spacing
+    }
+}
+
+/// One passage to simulate: the profile the wheel sees (already through
+/// the contact filter), the speed and the static wheel load.
+#[derive(Debug, Clone, Copy)]
+pub struct Passage<'a> {
+    /// The profile seen by the wheel on the section.
+    pub profile: &'a ProfileGrid,
+    /// Vehicle speed v [m/s].
+    pub speed: f64,
+    /// Static wheel load P \[N\].
+    pub load: f64,
+}
+
+/// What a passage measured at each profile sample of the section.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PassageRecord {
+    /// Creep force T_c \[N\] (MODEL.md section 4).
+    pub creep_force: Vec<f64>,
+    /// Total creepage s = eps0 + eps [-].
+    pub creepage: Vec<f64>,
+    /// Normal force N \[N\].
+    pub normal_force: Vec<f64>,
+    /// Samples without contact (N = 0).
+    pub contact_loss: usize,
+    /// The run-in transient left at x_a: the largest change of a state over
+    /// the last period of the upstream track's forcing before x_a (a sleeper
+    /// bay, or 0.1 m on continuous support), in units of the state's typical
+    /// magnitude [-]. Zero once the transient has decayed to the periodic
+    /// (or steady) rolling the upstream track imposes.
+    pub run_in_residual: f64,
+}
+
+impl PassageRecord {
+    /// The T-gamma wear number `W = |T_c s|` [J/m] at each sample (MODEL.md section 8).
+    #[must_use]
+    pub fn wear_number(&self) -> Vec<f64> {
+        self.creep_force
+            .iter()
+            .zip(&self.creepage)
+            .map(|(t, s)| (t * s).abs())
+            .collect()
+    }
+}
+
+/// Runs wheelset passages over a test section. Implementations must be
+/// deterministic (the same passage gives bit-identical records) and
+/// shareable between threads: the loop runs the passages of an update in
+/// parallel.
+pub trait PassageRunner: Sync {
+    /// Simulates `passage` and records `T_c`, `s` and `N` at each of its
+    /// profile's samples.
+    ///
+    /// # Errors
+    /// The plant's or the integrator's error.
+    fn run(&self, passage: &Passage<'_>) -> Result<PassageRecord, GrowthError>;
+}
+
+/// The lumped plant of MODEL.md (the `paper` 3-DOF and `extended`
+/// families, any segmented track, with or without the semi-active device)
+/// as a [`PassageRunner`]: each passage builds the plant at the passage's
+/// speed and load with the rail profile as its irregularity (a measured
+/// profile held in memory: a natural cubic spline through the samples, held
+/// at its end values outside the section), starts at the static
+/// equilibrium `run_in` metres upstream of `x_a` and integrates to `x_b`.
+#[derive(Debug, Clone)]
+pub struct LumpedRunner {
+    model: ModelSpec,
+    integrator: PassageIntegrator,
+    run_in: f64,
+}
+
+impl LumpedRunner {
+    /// A runner for `model` (its speed, load and irregularity are replaced
+    /// by each passage's), integrating with `integrator`, starting `run_in`
+    /// \[m\] upstream of the section.
+    ///
+    /// # Errors
+    /// [`GrowthError::Model`] if the model does not build.
+    pub fn new(
+        model: &ModelSpec,
+        integrator: PassageIntegrator,
+        run_in: f64,
+    ) -> Result<Self, GrowthError> {
+        Plant::new(model)?;
+        Ok(Self {
+            model: model.clone(),
+            integrator,
+            run_in,
+        })
+    }
+
+    /// The model.
+    #[must_use]
+    pub fn model(&self) -> &ModelSpec {
+        &self.model
+    }
+
+    /// The model at a passage's speed [m/s] and load \[N\] (the irregularity
+    /// of the spec is left as it is; the runner replaces it in the plant).
+    #[must_use]
+    pub fn model_at(&self, speed: f64, load: f64) -> ModelSpec {
+        let mut spec = self.model.clone();
+        spec.speed = speed;
+        spec.wheelset.load = load;
+        spec
+    }
+}
+
+impl PassageRunner for LumpedRunner {
+    fn run(&self, passage: &Passage<'_>) -> Result<PassageRecord, GrowthError> {
+        let profile = passage.profile;
+        let n = profile.values.len();
+        let spec = self.model_at(passage.speed, passage.load);
+        let xs: Vec<f64> = (0..n).map(|i| profile.x(i)).collect();
+        let spline = Profile::new(
+            xs.clone(),
+            profile.values.clone(),
+            Path::new("<growth profile>"),
+        )?;
+        let plant = Plant::new(&spec)?.with_irregularity(Irregularity::Measured {
+            profile: spline,
+            scale: 1.0,
+        });
+        let v = plant.speed();
+        let x_start = profile.start - self.run_in;
+        let t0 = x_start / v;
+        let t_end = xs[n - 1] / v;
+        // The period of the forcing upstream: a sleeper bay where the
+        // section starts, else 0.1 m of steady rolling.
+        let seg =
+            &plant.segments()[plant.segment_at(profile.start / v, railwear_ode::Branch::Right)];
+        let period = if seg.sleeper_wavenumber > 0.0 && seg.variation > 0.0 {
+            2.0 * std::f64::consts::PI / seg.sleeper_wavenumber
+        } else {
+            0.1
+        };
+        let probe = (profile.start - period.min(self.run_in)) / v;
+        let scales = plant.state_scales();
+        let options = railwear_ode::Options::default()
+            .with_rtol(self.integrator.rtol)
+            .with_atol(railwear_ode::AbsTol::PerComponent(
+                scales.iter().map(|s| s * self.integrator.rtol).collect(),
+            ));
+        let mut integrator = self.integrator.method.build::<Plant>(options);
+        let fail = |source| GrowthError::Passage {
+            speed: passage.speed,
+            load: passage.load,
+            source,
+        };
+        integrator
+            .set_stop_times(&plant.stop_times(t0, t_end))
+            .map_err(fail)?;
+        let y0 = plant.equilibrium(t0);
+        integrator.init(&plant, t0, &y0).map_err(fail)?;
+        let mut times = Vec::with_capacity(n + 1);
+        if probe > t0 {
+            times.push(probe);
+        }
+        times.extend(xs.iter().map(|x| x / v));
+        let ix_tc = plant.output_index("T_c")?;
+        let ix_s = plant.output_index("s")?;
+        let ix_n = plant.output_index("N")?;
+        let ix_loss = plant.output_index("contact_loss")?;
+        let mut out = vec![0.0; plant.output_names().len()];
+        let mut record = PassageRecord {
+            creep_force: Vec::with_capacity(n),
+            creepage: Vec::with_capacity(n),
+            normal_force: Vec::with_capacity(n),
+            ..PassageRecord::default()
+        };
+        let mut probe_state: Option<Vec<f64>> = None;
+        let has_probe = probe > t0;
+        let mut index = 0usize;
+        solve(&mut *integrator, &plant, &times, |t, y| {
+            if has_probe && index == 0 {
+                probe_state = Some(y.to_vec());
+                index += 1;
+                return Ok(());
+            }
+            index += 1;
+            if record.creep_force.is_empty() {
+                if let Some(p) = &probe_state {
+                    record.run_in_residual = y
+                        .iter()
+                        .zip(p)
+                        .zip(&scales)
+                        .map(|((a, b), s)| (a - b).abs() / s)
+                        .fold(0.0, f64::max);
+                }
+            }
+            plant.outputs(t, y, &mut out)?;
+            let (tc, s, nf) = (out[ix_tc], out[ix_s], out[ix_n]);
+            if !(tc.is_finite() && s.is_finite() && nf.is_finite()) {
+                return Err(GrowthError::Diverged {
+                    speed: passage.speed,
+                    x: v * t,
+                });
+            }
+            if out[ix_loss] > 0.5 {
+                record.contact_loss += 1;
+            }
+            record.creep_force.push(tc);
+            record.creepage.push(s);
+            record.normal_force.push(nf);
+            Ok(())
+        })
+        .map_err(|e| match e {
+            GrowthError::Passage { source, .. } => fail(source),
+            other => other,
+        })?;
+        Ok(record)
+    }
+}
+
+impl From<railwear_ode::OdeError> for GrowthError {
+    fn from(source: railwear_ode::OdeError) -> Self {
+        Self::Passage {
+            speed: f64::NAN,
+            load: f64::NAN,
+            source,
+        }
+    }
+}

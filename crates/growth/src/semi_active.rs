@@ -1,0 +1,79 @@
+//! The semi-active track in the growth loop: the acceleration-feedback gain
+//! optimised by MCS for the lowest growth rate of a band (a study-level
+//! objective, not one passage's abrasion).
+
+use railwear_mcs::{Mcs, McsOptions};
+use serde::Serialize;
+
+use crate::error::GrowthError;
+use crate::growth::{GrowthLoop, growth_rates};
+use crate::runner::LumpedRunner;
+use crate::study::{GrowthStudy, model_irregularity};
+
+/// The optimiser's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GainOptimum {
+    /// The best gain k_opt \[kg\].
+    pub gain: f64,
+    /// Its objective: the target band's growth rate over the probe
+    /// updates [dB per 1e5 passages].
+    pub growth_rate: f64,
+    /// The gain bounds searched \[kg\].
+    pub bounds: [f64; 2],
+    /// Every evaluation `(k_opt [kg], growth rate [dB per 1e5 passages])`, in order.
+    pub history: Vec<[f64; 2]>,
+}
+
+/// The growth rate [dB per 1e5 passages] of band `band` over `updates`
+/// updates of `study` on the semi-active track at gain `gain` \[kg\].
+///
+/// # Errors
+/// A model or passage error.
+pub fn probe_growth_rate(
+    study: &GrowthStudy,
+    gain: f64,
+    band: usize,
+    updates: usize,
+) -> Result<f64, GrowthError> {
+    let model = study.semi_active_model(gain)?;
+    let mut growth = study.growth.clone();
+    growth.updates = updates;
+    let runner = LumpedRunner::new(&model, growth.integrator, growth.run_in)?;
+    let lp = GrowthLoop::new(&growth, &runner)?;
+    let irr = model_irregularity(&model)?;
+    let initial = lp.initial_profile(Some(&irr))?;
+    let outcome = lp.run(initial, None)?;
+    growth_rates(&outcome)
+        .get(band)
+        .copied()
+        .flatten()
+        .ok_or_else(|| GrowthError::Invalid {
+            key: "semi_active".into(),
+            reason: format!("band {band} has no roughness to grow"),
+        })
+}
+
+/// Optimises k_opt by MCS for the lowest growth rate of band `band`.
+///
+/// # Errors
+/// The optimiser's error (a failing evaluation counts as +infinity).
+pub fn optimise_gain(study: &GrowthStudy, band: usize) -> Result<GainOptimum, GrowthError> {
+    let bounds = study.gain_bounds()?;
+    let spec = study.semi_active.clone().unwrap_or_default();
+    let options = McsOptions::default().with_max_evaluations(spec.max_evaluations)?;
+    let mcs = Mcs::new(vec![bounds[0]], vec![bounds[1]], options)?;
+    let mut history = Vec::new();
+    let mut objective = |x: &[f64]| {
+        let rate =
+            probe_growth_rate(study, x[0], band, spec.probe_updates).unwrap_or(f64::INFINITY);
+        history.push([x[0], rate]);
+        rate
+    };
+    let result = mcs.minimize(&mut objective)?;
+    Ok(GainOptimum {
+        gain: result.x[0],
+        growth_rate: result.f,
+        bounds,
+        history,
+    })
+}
