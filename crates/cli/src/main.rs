@@ -26,6 +26,7 @@ mod atomic;
 mod calibrate;
 mod excitation;
 mod failure;
+mod grow;
 mod modes;
 mod optimise;
 mod params;
@@ -73,8 +74,41 @@ enum Command {
     Reproduce(ReproduceArgs),
     /// Rerun the calibration of a model family by MCS (minutes), or its sensitivity table.
     Calibrate(CalibrateArgs),
+    /// Corrugation growth over many passages (passive, and semi-active with MCS-optimised gain):
+    /// spectra, growth rates, removed mass, profiles, summary.json and figures into DIR.
+    Grow(GrowArgs),
+    /// The linear growth model of a continuously supported track: growth rate per band.
+    GrowthRate(GrowthRateArgs),
     /// List the built-in scenarios.
     Scenarios,
+}
+
+#[derive(Debug, Args)]
+struct GrowArgs {
+    /// A growth study (growth-paper, growth-paper-slab, growth-extended, growth-paper-quick)
+    /// or a study file (TOML with a [growth] section).
+    #[arg(short, long, value_name = "NAME|FILE")]
+    scenario: String,
+    /// Output directory.
+    #[arg(short, long, value_name = "DIR")]
+    out: PathBuf,
+    /// Worker threads for the passages of an update [default: one per core]; the
+    /// results are the same for any number.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Only the passive track, even if the study has a [semi_active] section.
+    #[arg(long)]
+    passive_only: bool,
+}
+
+#[derive(Debug, Args)]
+struct GrowthRateArgs {
+    /// A growth study on a continuously supported passive track (growth-paper-slab) or a study file.
+    #[arg(short, long, value_name = "NAME|FILE")]
+    scenario: String,
+    /// Also write the growth rate on a fine wavelength grid to this CSV file.
+    #[arg(short, long, value_name = "FILE.csv")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -236,6 +270,13 @@ fn list_scenarios() -> Result<(), Failure> {
             .unwrap_or_default();
         text.push_str(&format!("{name:<20} {description}\n"));
     }
+    text.push_str("\ngrowth studies (railwear grow, railwear growth-rate):\n");
+    for name in railwear_growth::STUDIES {
+        let description = railwear_growth::GrowthStudy::builtin(name)
+            .map(|s| s.description)
+            .unwrap_or_default();
+        text.push_str(&format!("{name:<20} {description}\n"));
+    }
     print_stdout(&text)
 }
 
@@ -262,6 +303,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Calibrate(a) => {
             calibrate::run(&a.family, &a.out, a.evaluations, a.threads, a.sensitivity)
         }
+        Command::Grow(a) => grow::run(&a.scenario, &a.out, a.threads, a.passive_only),
+        Command::GrowthRate(a) => grow::run_linear(&a.scenario, a.out.as_deref()),
         Command::Scenarios => list_scenarios(),
     }
 }

@@ -1,1 +1,42 @@
-fn main() {}
+//! Cost of one update of the shipped growth study `growth-paper` (the
+//! 3-DOF paper model on sleepers, 3 speeds, 10 m section, dx = 1 mm): the
+//! three passages (in parallel on rayon's pool), the filter and the wear.
+//! The target is 200 updates under 10 s on 2 cores, i.e. 50 ms per update.
+//!
+//! `cargo bench -p railwear-growth --bench growth_update`
+//! (`RAYON_NUM_THREADS=2` for the 2-core figure).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use railwear_growth::{GrowthLoop, GrowthStudy, LumpedRunner, model_irregularity};
+
+fn update(c: &mut Criterion) {
+    let Some(study) = GrowthStudy::builtin("growth-paper") else {
+        return;
+    };
+    let Ok(model) = study.passive_model() else {
+        return;
+    };
+    let mut spec = study.growth.clone();
+    spec.updates = 1;
+    let Ok(runner) = LumpedRunner::new(&model, spec.integrator, spec.run_in) else {
+        return;
+    };
+    let Ok(lp) = GrowthLoop::new(&spec, &runner) else {
+        return;
+    };
+    let Ok(irr) = model_irregularity(&model) else {
+        return;
+    };
+    let Ok(initial) = lp.initial_profile(Some(&irr)) else {
+        return;
+    };
+    let mut group = c.benchmark_group("growth");
+    group.sample_size(10);
+    group.bench_function("update growth-paper (3 speeds, 10 m)", |b| {
+        b.iter(|| lp.run(initial.clone(), None).map(|o| o.removed_mass))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, update);
+criterion_main!(benches);
