@@ -93,7 +93,11 @@ fn run_track(
     let grid = g.grid();
     let every = g.snapshot_every;
     let updates = g.updates;
-    let write_profile = |f: &mut AtomicFile, update: usize, passages: f64, profile: &[f64]| -> std::io::Result<()> {
+    let write_profile = |f: &mut AtomicFile,
+                         update: usize,
+                         passages: f64,
+                         profile: &[f64]|
+     -> std::io::Result<()> {
         let w = f.writer()?;
         for (x, r) in grid.iter().zip(profile) {
             writeln!(w, "{track},{update},{passages},{x},{r:e}")?;
@@ -111,35 +115,38 @@ fn run_track(
     }
     write_profile(&mut streams.profiles, 0, 0.0, &initial).map_err(Failure::run)?;
     bar.set_message(format!("{track} track"));
-    let mut observer = |r: &UpdateRecord, profile: &[f64]| -> Result<(), railwear_growth::GrowthError> {
-        let io = |e: std::io::Error| railwear_growth::GrowthError::Observer(format!("cannot write the outputs: {e}"));
-        {
-            let w = streams.spectrum.writer().map_err(io)?;
-            write!(w, "{track},{},{}", r.update, r.passages).map_err(io)?;
-            for l in &r.levels {
-                write!(w, ",{l:.4}").map_err(io)?;
+    let mut observer =
+        |r: &UpdateRecord, profile: &[f64]| -> Result<(), railwear_growth::GrowthError> {
+            let io = |e: std::io::Error| {
+                railwear_growth::GrowthError::Observer(format!("cannot write the outputs: {e}"))
+            };
+            {
+                let w = streams.spectrum.writer().map_err(io)?;
+                write!(w, "{track},{},{}", r.update, r.passages).map_err(io)?;
+                for l in &r.levels {
+                    write!(w, ",{l:.4}").map_err(io)?;
+                }
+                writeln!(w).map_err(io)?;
             }
-            writeln!(w).map_err(io)?;
-        }
-        writeln!(
-            streams.mass.writer().map_err(io)?,
-            "{track},{},{},{:e},{:e},{:e},{:e},{},{:e}",
-            r.update,
-            r.passages,
-            r.removed_mass,
-            r.worn_mass,
-            r.uniform_depth,
-            r.corrugation_rms,
-            r.contact_loss,
-            r.run_in_residual
-        )
-        .map_err(io)?;
-        if r.update == updates || (every > 0 && r.update % every == 0) {
-            write_profile(&mut streams.profiles, r.update, r.passages, profile).map_err(io)?;
-        }
-        bar.inc(1);
-        Ok(())
-    };
+            writeln!(
+                streams.mass.writer().map_err(io)?,
+                "{track},{},{},{:e},{:e},{:e},{:e},{},{:e}",
+                r.update,
+                r.passages,
+                r.removed_mass,
+                r.worn_mass,
+                r.uniform_depth,
+                r.corrugation_rms,
+                r.contact_loss,
+                r.run_in_residual
+            )
+            .map_err(io)?;
+            if r.update == updates || (every > 0 && r.update % every == 0) {
+                write_profile(&mut streams.profiles, r.update, r.passages, profile).map_err(io)?;
+            }
+            bar.inc(1);
+            Ok(())
+        };
     lp.run(initial, Some(&mut observer)).map_err(|e| match e {
         railwear_growth::GrowthError::Observer(_) => Failure::run(e),
         other => Failure::run(other),
@@ -168,10 +175,19 @@ fn track_summary(
 }
 
 /// `railwear grow --scenario S --out DIR`.
-pub fn run(scenario: &str, out: &Path, threads: Option<usize>, passive_only: bool) -> Result<(), Failure> {
+pub fn run(
+    scenario: &str,
+    out: &Path,
+    threads: Option<usize>,
+    passive_only: bool,
+) -> Result<(), Failure> {
     let study = load(scenario)?;
     let passive = study.passive_model().map_err(Failure::input)?;
-    let semi = if passive_only { None } else { study.semi_active.clone() };
+    let semi = if passive_only {
+        None
+    } else {
+        study.semi_active.clone()
+    };
     if semi.is_some() {
         study.gain_bounds().map_err(Failure::input)?;
     }
@@ -195,7 +211,11 @@ pub fn run(scenario: &str, out: &Path, threads: Option<usize>, passive_only: boo
             write!(w, ",L_{:.4}m", c).map_err(Failure::run)?;
         }
         writeln!(w).map_err(Failure::run)?;
-        writeln!(streams.profiles.writer().map_err(Failure::run)?, "track,update,passages,x_m,r_m").map_err(Failure::run)?;
+        writeln!(
+            streams.profiles.writer().map_err(Failure::run)?,
+            "track,update,passages,x_m,r_m"
+        )
+        .map_err(Failure::run)?;
         writeln!(
             streams.mass.writer().map_err(Failure::run)?,
             "track,update,passages,removed_mass_kg,worn_mass_kg,uniform_depth_m,corrugation_rms_m,contact_loss_samples,run_in_residual"
@@ -206,8 +226,10 @@ pub fn run(scenario: &str, out: &Path, threads: Option<usize>, passive_only: boo
     let budget = semi.as_ref().map_or(0, |s| s.max_evaluations);
     let bar = ProgressBar::new((tracks * study.growth.updates) as u64);
     bar.set_style(
-        ProgressStyle::with_template("{msg:>20} [{bar:40}] {pos}/{len} updates, {elapsed} (eta {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{msg:>20} [{bar:40}] {pos}/{len} updates, {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let result = pool.install(|| -> Result<_, Failure> {
         let passive_out = run_track(&study, &passive, "passive", &mut streams, &bar)?;
@@ -217,7 +239,9 @@ pub fn run(scenario: &str, out: &Path, threads: Option<usize>, passive_only: boo
         if semi.is_some() {
             let rates = growth_rates(&list[0].2);
             let band = fastest(&rates).ok_or_else(|| {
-                Failure::run(anyhow!("no band grows or decays on the passive track: nothing to optimise"))
+                Failure::run(anyhow!(
+                    "no band grows or decays on the passive track: nothing to optimise"
+                ))
             })?;
             target = Some(centres[band]);
             bar.set_message(format!("MCS ({budget} probes)"));
@@ -280,9 +304,12 @@ pub fn run(scenario: &str, out: &Path, threads: Option<usize>, passive_only: boo
             "{:<12} removed {:.4e} kg, fastest-growing band {} at {} dB per 1e5 passages{}\n",
             t.track,
             t.removed_mass_kg,
-            t.fastest_growing_wavelength_m.map_or("none".into(), |w| format!("{:.1} mm", w * 1e3)),
-            t.fastest_growth_rate_db_per_1e5.map_or("-".into(), |r| format!("{r:.3}")),
-            t.gain.map_or(String::new(), |g| format!(" (k_opt = {g:.1} kg)"))
+            t.fastest_growing_wavelength_m
+                .map_or("none".into(), |w| format!("{:.1} mm", w * 1e3)),
+            t.fastest_growth_rate_db_per_1e5
+                .map_or("-".into(), |r| format!("{r:.3}")),
+            t.gain
+                .map_or(String::new(), |g| format!(" (k_opt = {g:.1} kg)"))
         ));
     }
     crate::print_stdout(&text)
@@ -302,7 +329,11 @@ fn figures(
         x.extend(&o.passages);
         let rates = growth_rates(o);
         let mut order: Vec<usize> = (0..centres.len()).filter(|i| rates[*i].is_some()).collect();
-        order.sort_by(|a, b| rates[*b].unwrap_or(0.0).total_cmp(&rates[*a].unwrap_or(0.0)));
+        order.sort_by(|a, b| {
+            rates[*b]
+                .unwrap_or(0.0)
+                .total_cmp(&rates[*a].unwrap_or(0.0))
+        });
         let series: Vec<(String, Vec<f64>)> = order
             .iter()
             .take(5)
@@ -323,7 +354,10 @@ fn figures(
             })
             .collect();
         let fig = Figure {
-            title: format!("{}: roughness level of the fastest-growing bands, {track} track", study.name),
+            title: format!(
+                "{}: roughness level of the fastest-growing bands, {track} track",
+                study.name
+            ),
             x_label: "passages",
             y_label: "L_r [dB re 1 um]",
             x_range: [0.0, *x.last().unwrap_or(&1.0)],
@@ -339,7 +373,12 @@ fn figures(
     let rates: Vec<Vec<f64>> = summary
         .tracks
         .iter()
-        .map(|t| t.growth_rate_db_per_1e5.iter().map(|r| r.unwrap_or(f64::NAN)).collect())
+        .map(|t| {
+            t.growth_rate_db_per_1e5
+                .iter()
+                .map(|r| r.unwrap_or(f64::NAN))
+                .collect()
+        })
         .collect();
     let labels: Vec<String> = summary
         .tracks
@@ -372,7 +411,12 @@ fn figures(
         .find(|(v, _)| *v == main_speed)
         .map(|(v, m)| {
             m.iter()
-                .map(|m| (m.wavelength * 1e3, format!("{} at {v} m/s ({:.1} mm)", m.name, m.wavelength * 1e3)))
+                .map(|m| {
+                    (
+                        m.wavelength * 1e3,
+                        format!("{} at {v} m/s ({:.1} mm)", m.name, m.wavelength * 1e3),
+                    )
+                })
                 .collect()
         })
         .unwrap_or_default();
@@ -414,19 +458,31 @@ pub fn run_linear(scenario: &str, out: Option<&Path>) -> Result<(), Failure> {
         if best.is_none_or(|(_, v)| r.decibels_per_1e5 > v) {
             best = Some((b.centre, r.decibels_per_1e5));
         }
-        text.push_str(&format!("{:>9.1}   {:>13.4e}   {:>19.4}\n", b.centre * 1e3, r.growth, r.decibels_per_1e5));
+        text.push_str(&format!(
+            "{:>9.1}   {:>13.4e}   {:>19.4}\n",
+            b.centre * 1e3,
+            r.growth,
+            r.decibels_per_1e5
+        ));
     }
     if let Some((w, v)) = best {
-        text.push_str(&format!("fastest-growing band: {:.1} mm, {v:.4} dB per 1e5 passages\n", w * 1e3));
+        text.push_str(&format!(
+            "fastest-growing band: {:.1} mm, {v:.4} dB per 1e5 passages\n",
+            w * 1e3
+        ));
     }
     if let Some(path) = out {
-        let mut csv = String::from("wavelength_m,growth_per_passage,phase_per_passage,db_per_1e5\n");
+        let mut csv =
+            String::from("wavelength_m,growth_per_passage,phase_per_passage,db_per_1e5\n");
         let n = 400;
         let (lo, hi) = (g.bands[0].ln(), g.bands[1].ln());
         for i in 0..n {
             let w = (lo + (hi - lo) * i as f64 / (n - 1) as f64).exp();
             let r = linear.rate(w);
-            csv.push_str(&format!("{w},{},{},{}\n", r.growth, r.phase, r.decibels_per_1e5));
+            csv.push_str(&format!(
+                "{w},{},{},{}\n",
+                r.growth, r.phase, r.decibels_per_1e5
+            ));
         }
         write_file(path, csv.as_bytes()).map_err(Failure::run)?;
     }

@@ -280,7 +280,7 @@ pub fn growth_rates(outcome: &GrowthOutcome) -> Vec<Option<f64>> {
 }
 
 /// Least-squares slope of `y` against `x`.
-fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
+pub(crate) fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
     let n = x.len() as f64;
     if x.len() < 2 {
         return None;

@@ -6,7 +6,7 @@ use railwear_mcs::{Mcs, McsOptions};
 use serde::Serialize;
 
 use crate::error::GrowthError;
-use crate::growth::{GrowthLoop, growth_rates};
+use crate::growth::{GrowthLoop, slope};
 use crate::runner::LumpedRunner;
 use crate::study::{GrowthStudy, model_irregularity};
 
@@ -25,7 +25,12 @@ pub struct GainOptimum {
 }
 
 /// The growth rate [dB per 1e5 passages] of band `band` over `updates`
-/// updates of `study` on the semi-active track at gain `gain` \[kg\].
+/// updates of `study` on the semi-active track at gain `gain` \[kg\]: the
+/// least-squares slope of the band level over updates 1 to `updates`
+/// (with one update, from the initial profile to it). The first update is
+/// left out of the fit when there are more: it also carries the
+/// one-time response of the initial roughness to the contact filter, not
+/// the growth that persists under traffic.
 ///
 /// # Errors
 /// A model or passage error.
@@ -43,10 +48,18 @@ pub fn probe_growth_rate(
     let irr = model_irregularity(&model)?;
     let initial = lp.initial_profile(Some(&irr))?;
     let outcome = lp.run(initial, None)?;
-    growth_rates(&outcome)
-        .get(band)
-        .copied()
-        .flatten()
+    let mut x = Vec::new();
+    let mut y = Vec::new();
+    if outcome.levels.len() == 1 {
+        x.push(0.0);
+        y.push(outcome.initial_levels.get(band).copied());
+    }
+    x.extend(outcome.passages.iter().copied());
+    y.extend(outcome.levels.iter().map(|l| l.get(band).copied()));
+    let y: Option<Vec<f64>> = y.into_iter().collect();
+    y.filter(|y| y.iter().all(|v| *v > crate::bands::FLOOR_LEVEL))
+        .and_then(|y| slope(&x, &y))
+        .map(|s| s * 1e5)
         .ok_or_else(|| GrowthError::Invalid {
             key: "semi_active".into(),
             reason: format!("band {band} has no roughness to grow"),

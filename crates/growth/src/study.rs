@@ -31,9 +31,9 @@ pub struct SemiActiveSpec {
     /// Evaluation budget of MCS (default 16; range 3 to 500).
     #[serde(default = "default_evaluations")]
     pub max_evaluations: usize,
-    /// Updates of each probe study the optimiser evaluates (default 2;
+    /// Updates of each probe study the optimiser evaluates (default 3;
     /// range 1 to 50): the objective is the growth rate of the target band
-    /// over these updates from the initial profile.
+    /// over these updates (see [`probe_growth_rate`](crate::probe_growth_rate)).
     #[serde(default = "default_probe")]
     pub probe_updates: usize,
 }
@@ -42,7 +42,7 @@ fn default_evaluations() -> usize {
     16
 }
 fn default_probe() -> usize {
-    2
+    3
 }
 
 impl Default for SemiActiveSpec {
@@ -326,7 +326,7 @@ impl GrowthStudy {
                     growth: g,
                     semi_active: Some(SemiActiveSpec {
                         max_evaluations: 8,
-                        probe_updates: 1,
+                        probe_updates: 3,
                         ..SemiActiveSpec::default()
                     }),
                 }

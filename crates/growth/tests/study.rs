@@ -16,7 +16,10 @@ fn shipped_studies_validate_and_read_back_equal() {
 
 #[test]
 fn misspelt_key_in_growth_section_is_rejected_by_name() {
-    let mut text = GrowthStudy::builtin("growth-paper").unwrap().to_toml().unwrap();
+    let mut text = GrowthStudy::builtin("growth-paper")
+        .unwrap()
+        .to_toml()
+        .unwrap();
     text = text.replace("updates = 200", "updatez = 200");
     let e = GrowthStudy::from_toml(&text).unwrap_err();
     assert!(e.to_string().contains("updatez"), "{e}");
