@@ -1,0 +1,37 @@
+//! # railwear-python
+//!
+//! The `railwear` Python package's extension module, `railwear._railwear`:
+//! scenarios, simulation runs that give exactly what `railwear simulate`
+//! writes, the plant stepped from Python with the device's current demand
+//! as an input, and the E7 optimisation of `railwear optimise`.
+//!
+//! It is a thin layer over the public API of `railwear-sim` (scenarios,
+//! [`run_plant`](railwear_sim::run_plant), [`optimise_gain`](railwear_sim::optimise_gain)),
+//! `railwear-model` (the [`Plant`](railwear_model::Plant)) and the
+//! integrators. Every run releases the GIL; every Rust error is raised as a
+//! `railwear.RailwearError` (`InputError` for bad input, `RunError` for a
+//! failed run) carrying the Rust message.
+
+mod convert;
+mod errors;
+mod scenario;
+mod simulate;
+mod stepping;
+
+use pyo3::prelude::*;
+
+/// The extension module (imported by `railwear/__init__.py`).
+#[pymodule]
+fn _railwear(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<simulate::Simulation>()?;
+    m.add_class::<stepping::PyPlant>()?;
+    m.add_class::<stepping::Run>()?;
+    m.add_function(wrap_pyfunction!(scenario::scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario::scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::optimise, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

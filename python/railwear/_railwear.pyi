@@ -1,0 +1,158 @@
+"""Type stubs of the extension module (see railwear/__init__.py)."""
+
+import os
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+FloatArray = npt.NDArray[np.float64]
+
+class RailwearError(Exception):
+    """Base of every railwear error; the message is the Rust library's."""
+
+class InputError(RailwearError, ValueError):
+    """Bad input (unknown scenario, misspelt key, out-of-range setting, wrong-length array)."""
+
+class RunError(RailwearError, RuntimeError):
+    """A run that failed: the integrator gave up or the solution diverged."""
+
+class Scenario:
+    """A scenario: a model, how to run it and, for E7, what to optimise."""
+
+    @property
+    def name(self) -> str:
+        """Short name, such as ``paper-e4``."""
+    @property
+    def description(self) -> str:
+        """What the scenario is, in a sentence."""
+    def params(self) -> dict[str, Any]:
+        """Every parameter (SI units), as ``railwear params --format json`` prints it."""
+    def to_toml(self) -> str:
+        """The scenario as TOML text, as ``railwear params`` prints it."""
+    def with_external_device(self, segment: int = 0) -> Scenario:
+        """A copy with the estimated MR sleeper damper on ``segment``, its current demand an input."""
+    def __eq__(self, other: object) -> bool: ...
+
+def scenario(spec: Scenario | str | os.PathLike[str] | dict[str, Any]) -> Scenario:
+    """A built-in scenario by name, TOML text, a TOML file, or a dict of parameters."""
+
+def scenarios() -> list[str]:
+    """The names of the built-in scenarios."""
+
+class Simulation:
+    """Sampled signals by name (numpy arrays) and what the run measured."""
+
+    @property
+    def time(self) -> FloatArray:
+        """Sample times t [s]."""
+    @property
+    def distance(self) -> FloatArray:
+        """Position along the track xi = v t [m]."""
+    @property
+    def names(self) -> list[str]:
+        """Signal names (states, then outputs), in the CSV's order after ``t``."""
+    @property
+    def summary(self) -> dict[str, Any]:
+        """The summary, as ``summary.json`` holds it."""
+    def columns(self) -> dict[str, FloatArray]:
+        """Every signal by name, ``t`` first."""
+    def __getitem__(self, name: str) -> FloatArray: ...
+    def __contains__(self, name: str) -> bool: ...
+    def __len__(self) -> int: ...
+
+def simulate(
+    scenario: Scenario | str | os.PathLike[str] | dict[str, Any],
+    integrator: str | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    dt: float | None = None,
+    output_spacing: float | None = None,
+    duration: float | None = None,
+) -> Simulation:
+    """Runs a scenario as ``railwear simulate`` does (rtol [-], atol [state units], dt [s],
+    output_spacing [m], duration [s]); the GIL is released while it runs."""
+
+def optimise(
+    scenario: Scenario | str | os.PathLike[str] | dict[str, Any],
+    evaluations: int | None = None,
+) -> dict[str, Any]:
+    """Experiment E7 as ``railwear optimise`` runs it; returns what ``optimum.json`` holds."""
+
+class Plant:
+    """The wheelset/track plant of MODEL.md built from a scenario's model."""
+
+    def __init__(self, scenario: Scenario | str | os.PathLike[str] | dict[str, Any]) -> None: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def output_names(self) -> list[str]: ...
+    @property
+    def input_names(self) -> list[str]: ...
+    @property
+    def speed(self) -> float:
+        """Vehicle speed v [m/s]."""
+    def state_scales(self) -> FloatArray:
+        """Typical magnitude of each state, in the states' units."""
+    def equilibrium(self, t: float = 0.0) -> FloatArray:
+        """The static equilibrium at time t [s]."""
+    def outputs(self, t: float, y: npt.ArrayLike) -> FloatArray:
+        """Every output at time t [s] and state y."""
+    def stop_times(self, t0: float, t_end: float) -> list[float]:
+        """Segment boundary crossings [s] in (t0, t_end]."""
+    def run(
+        self,
+        integrator: str | None = None,
+        rtol: float | None = None,
+        atol: float | None = None,
+        dt: float | None = None,
+        t0: float = 0.0,
+        y0: npt.ArrayLike | None = None,
+    ) -> Run:
+        """A stepping run from the static equilibrium at t0 [s] (or from y0)."""
+
+class Run:
+    """An integrator run of a plant, driven step by step from Python."""
+
+    def __init__(
+        self,
+        scenario: Plant | Scenario | str | os.PathLike[str] | dict[str, Any],
+        integrator: str | None = None,
+        rtol: float | None = None,
+        atol: float | None = None,
+        dt: float | None = None,
+        t0: float = 0.0,
+        y0: npt.ArrayLike | None = None,
+    ) -> None: ...
+    @property
+    def t(self) -> float:
+        """The run's time [s]."""
+    @property
+    def state(self) -> FloatArray: ...
+    @property
+    def outputs(self) -> FloatArray: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def output_names(self) -> list[str]: ...
+    @property
+    def current_demand(self) -> float:
+        """The held current demand i_des [A]."""
+    def __getitem__(self, name: str) -> float: ...
+    def advance_to(self, t: float) -> None:
+        """Integrates to time t [s], landing on it exactly."""
+    def set_current_demand(self, value: float, device: int | None = None) -> None:
+        """Holds the current demand i_des [A] and restarts the integrator."""
+    def statistics(self) -> dict[str, int]:
+        """The integrator's work so far."""
+    def control(
+        self,
+        law: Callable[[float, FloatArray], float],
+        period: float,
+        until: float,
+        monitor: int = 1,
+    ) -> Simulation:
+        """A sampled control loop: law(t, outputs) -> current [A] every period [s] until ``until`` [s]."""
