@@ -80,9 +80,13 @@ def test_fixed_step_rules_of_the_cli_apply():
 
 
 def test_a_diverging_run_is_a_run_error():
-    # RK4 at 1 ms is far beyond its stability limit on the contact mode.
-    with pytest.raises(railwear.RunError, match="diverged"):
-        railwear.simulate("paper-e4", integrator="rk4", dt=1e-3, duration=0.2)
+    # RK4 at 20 ms on the 300-500 Hz modes is far outside its stability
+    # region (|lambda h| ~ 60 > 2.8): the state grows until the right-hand
+    # side overflows or an output is no longer finite.
+    with pytest.raises(railwear.RunError, match="integration failed|diverged"):
+        railwear.simulate(
+            "paper-e4", integrator="rk4", dt=0.02, output_spacing=0.3, duration=5.0
+        )
 
 
 def test_wrong_length_arrays_are_refused():
@@ -137,7 +141,7 @@ calls = [
     lambda: railwear.simulate("paper-e4", integrator="x"),
     lambda: railwear.Plant("paper").outputs(0.0, np.zeros(3)),
     lambda: railwear.Run("paper", y0=np.zeros(1)),
-    lambda: railwear.simulate("paper-e4", integrator="rk4", dt=1e-3, duration=0.2),
+    lambda: railwear.simulate("paper-e4", integrator="rk4", dt=0.02, output_spacing=0.3, duration=5.0),
 ]
 for call in calls:
     try:

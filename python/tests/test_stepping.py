@@ -174,12 +174,17 @@ def test_runs_are_deterministic():
 def test_stepping_starts_at_the_static_equilibrium():
     plant = railwear.Plant("paper-e4")
     run = plant.run()
+    assert run.t == 0.0
     assert_same_bits(run.state, plant.equilibrium(0.0), "state at t0")
-    # At rest: every velocity state is zero at the start.
-    for name, v in zip(run.state_names, run.state):
+    assert_same_bits(run.outputs, plant.outputs(0.0, run.state), "outputs at t0")
+    # Near rest: the velocities are Newton's round-off (residual < 1e-13),
+    # far below their typical magnitudes.
+    scales = plant.state_scales()
+    for name, v, scale in zip(run.state_names, run.state, scales):
         if name.startswith("d"):
-            assert v == 0.0, name
-    assert run["N"] == pytest.approx(plant.outputs(0.0, run.state)[run.output_names.index("N")], rel=0)
+            assert abs(v) < 1e-9 * scale, name
+    # An output by name is the array's entry.
+    assert run["N"] == run.outputs[run.output_names.index("N")]
 
 
 def test_simulate_releases_the_gil():

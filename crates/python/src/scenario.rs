@@ -49,7 +49,9 @@ pub(crate) fn checked(py: Python<'_>, s: Scenario, source: &str) -> PyResult<Sce
     Ok(s)
 }
 
-/// Reads `spec` (see [`scenario`]).
+/// Reads `spec` (see [`scenario`]) without checking its model and run
+/// settings: the callers check them after applying their own settings, as
+/// the command line does.
 pub(crate) fn load(spec: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     let py = spec.py();
     if let Ok(s) = spec.cast::<PyScenario>() {
@@ -59,41 +61,33 @@ pub(crate) fn load(spec: &Bound<'_, PyAny>) -> PyResult<Scenario> {
         let text = convert::to_json_text(spec)?;
         let s: Scenario = serde_json::from_str(&text)
             .map_err(|e| errors::input(py, format!("scenario parameters: {e}")))?;
-        let source = format!("scenario `{}`", s.name);
-        return checked(py, s, &source);
+        return Ok(s);
     }
     if let Ok(text) = spec.cast::<PyString>() {
         let text = text.to_str()?;
         if let Some(s) = Scenario::builtin(text) {
-            return checked(py, s, text);
+            return Ok(s);
         }
         let path = Path::new(text);
-        let s = if !looks_like_toml(text) && path.is_file() {
-            from_file(py, path)?
+        return if !looks_like_toml(text) && path.is_file() {
+            from_file(py, path)
         } else if looks_like_toml(text) {
-            Scenario::from_toml(text).map_err(|e| errors::sim(py, &e))?
+            Scenario::from_toml(text).map_err(|e| errors::sim(py, &e))
         } else if looks_like_path(text) {
-            from_file(py, path)?
+            from_file(py, path)
         } else {
-            return Err(errors::input(
+            Err(errors::input(
                 py,
                 format!(
                     "unknown scenario `{text}`: not a file, not TOML text, and not one of: {}",
                     SCENARIOS.join(", ")
                 ),
-            ));
+            ))
         };
-        let source = if looks_like_toml(text) {
-            format!("scenario `{}`", s.name)
-        } else {
-            text.to_string()
-        };
-        return checked(py, s, &source);
     }
     // Anything else path-like: pathlib.Path, os.DirEntry.
     if let Ok(path) = spec.extract::<PathBuf>() {
-        let s = from_file(py, &path)?;
-        return checked(py, s, &path.display().to_string());
+        return from_file(py, &path);
     }
     Err(errors::input(
         py,
@@ -114,7 +108,23 @@ pub(crate) fn load(spec: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 /// scenario, the misspelt key and its line, or the parameter out of range.
 #[pyfunction]
 pub fn scenario(spec: &Bound<'_, PyAny>) -> PyResult<PyScenario> {
-    Ok(PyScenario { inner: load(spec)? })
+    let s = load(spec)?;
+    let source = source(spec, &s);
+    Ok(PyScenario {
+        inner: checked(spec.py(), s, &source)?,
+    })
+}
+
+/// How the messages name the scenario that `spec` gave: by the name or
+/// path given, or by its own name for TOML text and dicts.
+pub(crate) fn source(spec: &Bound<'_, PyAny>, s: &Scenario) -> String {
+    match spec.extract::<String>() {
+        Ok(text) if !looks_like_toml(&text) => text,
+        _ => match spec.extract::<PathBuf>() {
+            Ok(p) if !spec.is_instance_of::<PyString>() => p.display().to_string(),
+            _ => format!("scenario `{}`", s.name),
+        },
+    }
 }
 
 /// The names of the built-in scenarios.

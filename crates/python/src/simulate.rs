@@ -171,6 +171,7 @@ pub(crate) struct Overrides {
 pub(crate) fn prepare(
     py: Python<'_>,
     mut scenario: Scenario,
+    source: &str,
     o: &Overrides,
 ) -> PyResult<(Scenario, Plant)> {
     let rtol = positive(py, "rtol", o.rtol)?;
@@ -218,7 +219,7 @@ pub(crate) fn prepare(
         ));
     }
     let plant = Plant::new(&scenario.model)
-        .map_err(|e| errors::input(py, format!("[model] of {}: {e}", scenario.name)))?;
+        .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?;
     scenario.validate_run().map_err(|e| errors::sim(py, &e))?;
     scenario
         .run
@@ -266,7 +267,9 @@ pub fn simulate(
         output_spacing,
         duration,
     };
-    let (scenario, plant) = prepare(py, load(scenario)?, &overrides)?;
+    let loaded = load(scenario)?;
+    let source = crate::scenario::source(scenario, &loaded);
+    let (scenario, plant) = prepare(py, loaded, &source, &overrides)?;
     let names = plant.output_names().to_vec();
     let result = py.detach(move || run_collecting(&scenario, &plant));
     let (output, time, columns) = result.map_err(|e| errors::sim(py, &e))?;
@@ -313,7 +316,9 @@ pub fn optimise<'py>(
     scenario: &Bound<'py, PyAny>,
     evaluations: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let mut s = load(scenario)?;
+    let s = load(scenario)?;
+    let source = crate::scenario::source(scenario, &s);
+    let mut s = crate::scenario::checked(py, s, &source)?;
     let name = s.name.clone();
     let Some(spec) = s.optimise.as_mut() else {
         return Err(errors::input(

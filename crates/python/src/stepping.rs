@@ -51,9 +51,11 @@ impl PyPlant {
     #[new]
     fn new(scenario: &Bound<'_, PyAny>) -> PyResult<Self> {
         let py = scenario.py();
-        let scenario = load(scenario)?;
+        let loaded = load(scenario)?;
+        let source = crate::scenario::source(scenario, &loaded);
+        let scenario = loaded;
         let plant = Plant::new(&scenario.model)
-            .map_err(|e| errors::input(py, format!("[model] of {}: {e}", scenario.name)))?;
+            .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?;
         Ok(Self { plant, scenario })
     }
 
@@ -423,7 +425,9 @@ impl Run {
         if !value.is_finite() {
             return Err(errors::input(
                 py,
-                format!("current demand = {value:?} is out of range: expected a finite current [A]"),
+                format!(
+                    "current demand = {value:?} is out of range: expected a finite current [A]"
+                ),
             ));
         }
         let external = self.external_devices();
@@ -523,11 +527,18 @@ impl Run {
             let demand: f64 = law
                 .call1((t, PyArray1::from_slice(py, &self.out)))?
                 .extract()
-                .map_err(|e| errors::input(py, format!("the control law must return a current [A]: {e}")))?;
+                .map_err(|e| {
+                    errors::input(
+                        py,
+                        format!("the control law must return a current [A]: {e}"),
+                    )
+                })?;
             if !demand.is_finite() {
                 return Err(errors::input(
                     py,
-                    format!("the control law returned {demand:?} at t = {t} s: expected a finite current [A]"),
+                    format!(
+                        "the control law returned {demand:?} at t = {t} s: expected a finite current [A]"
+                    ),
                 ));
             }
             self.set_demand(py, demand)?;
@@ -553,4 +564,3 @@ impl Run {
         format!("<railwear.Run with {} at t = {} s>", i.name(), i.time())
     }
 }
-
