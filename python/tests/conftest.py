@@ -2,7 +2,8 @@
 
 The command line is built with the workspace's own cargo (the `test`
 profile that `cargo nextest` already built, so that `make test` builds it
-once); set RAILWEAR_CLI to use another binary.
+once); set RAILWEAR_CLI and RAILWEAR_EMBEDDING_EXAMPLE to use binaries
+built otherwise.
 """
 
 from __future__ import annotations

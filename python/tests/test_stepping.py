@@ -4,6 +4,7 @@ written out, and determinism."""
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -90,9 +91,12 @@ ROW = re.compile(
 @pytest.fixture(scope="module")
 def embedding_output() -> dict[str, dict[str, str]]:
     """The rows of the window table that `cargo run --example embedding` prints."""
-    cargo_build()
+    example = os.environ.get("RAILWEAR_EMBEDDING_EXAMPLE")
+    if not example:
+        cargo_build()
+        example = str(profile_dir() / "examples" / "embedding")
     text = subprocess.run(
-        [str(profile_dir() / "examples" / "embedding")],
+        [example],
         capture_output=True,
         text=True,
         check=True,
