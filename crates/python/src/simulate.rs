@@ -277,11 +277,11 @@ pub fn simulate(
     Ok(Simulation::new(py, names, time, columns, summary))
 }
 
+/// A run's output, its sample times [s] and one column per output.
+type Collected = (RunOutput, Vec<f64>, Vec<Vec<f64>>);
+
 /// The run, with every sample kept by column.
-fn run_collecting(
-    scenario: &Scenario,
-    plant: &Plant,
-) -> Result<(RunOutput, Vec<f64>, Vec<Vec<f64>>), SimError> {
+fn run_collecting(scenario: &Scenario, plant: &Plant) -> Result<Collected, SimError> {
     let speed = plant.speed();
     let r = &scenario.run;
     // The number of samples of the run's grid, to reserve the columns.
