@@ -5,6 +5,8 @@
 #   make bench       the criterion benchmarks
 #   make fmu         build the FMI 3.0 co-simulation FMU railwear.fmu
 #   make fmu-test    check railwear.fmu with FMPy (fmpy validate, co-simulation)
+#   make venv        .venv/ with requirements-dev.txt (maturin, pytest, numpy, fmpy)
+#   make pytest      build the Python package into .venv/ and run python/tests
 
 SHELL := /bin/bash
 CARGO ?= cargo
@@ -19,7 +21,7 @@ PYTHON := $(VENV)/bin/python
 # same artifacts as `cargo test`: one build serves both).
 CAPI_LIB := target/debug/librailwear_capi.so
 
-.PHONY: deps test reproduce bench lint venv fmu fmu-test
+.PHONY: deps test reproduce bench lint venv fmu fmu-test pytest
 
 deps:
 	@./scripts/install-deps.sh $(DEB_PACKAGES)
@@ -31,6 +33,7 @@ test: deps fmu-test
 		$(CARGO) test --workspace --no-fail-fast --lib --bins --tests --examples; \
 	fi
 	$(CARGO) test --workspace --doc
+	@$(MAKE) --no-print-directory pytest
 
 reproduce: deps
 	$(CARGO) run --release -p railwear-cli -- reproduce --out out/paper
@@ -65,3 +68,12 @@ fmu-test: fmu venv
 	$(CARGO) run -q -p railwear-capi --profile test --example e4_reference -- target/fmu/e4-reference.csv
 	$(VENV)/bin/fmpy validate railwear.fmu
 	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/e4-reference.csv
+
+# The Python package: built by maturin into .venv with the test profile (the
+# optimised profile `cargo nextest` has just built, so the Rust and Python
+# builds share their dependencies in target/), then its tests, which compare
+# it with the command line built above.
+pytest: deps venv
+	CARGO_TARGET_DIR="$(CURDIR)/target" VIRTUAL_ENV="$(CURDIR)/$(VENV)" \
+		PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/maturin develop --profile test --quiet
+	CARGO_TARGET_DIR="$(CURDIR)/target" $(PYTHON) -m pytest -q python/tests
