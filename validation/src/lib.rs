@@ -8,14 +8,17 @@
 //! | [`LinearSystem`] | stiff and oscillatory spectra (property tests) | matrix exponential |
 //! | [`PiecewiseForcing`] | stop times at discontinuities | matrix exponential per piece |
 //! | [`Rober`], [`VanDerPol`] | stiff integrators | Test Set for IVP Solvers (Mazzia, Magherini, Bari) |
+//! | [`MassSpringChain`] | sparse Jacobians, colouring, lightly damped stiff spectra | analytic Jacobian |
 //! | [`TorsionalCreep`] | the benchmark stand-in for the plant's 300 Hz torsion | none (cross-checked) |
 
+mod chain;
 mod linear;
 mod oscillator;
 mod piecewise;
 mod stiff;
 mod torsion;
 
+pub use chain::MassSpringChain;
 pub use linear::{LinearSystem, LinearSystemError, TwoDofLinear};
 pub use oscillator::ForcedOscillator;
 pub use piecewise::PiecewiseForcing;

@@ -45,6 +45,10 @@ pub enum Method {
     /// Implicit Euler with Newton on a faer LU; fixed step when
     /// `Options::fixed_step` is set, adaptive otherwise.
     ImplicitEuler,
+    /// Radau IIA of order 5 (after Hairer & Wanner's RADAU5), adaptive, with
+    /// the collocation polynomial as dense output; dense LU on faer, or
+    /// sparse LU for systems that declare a Jacobian pattern.
+    Radau5,
     /// SUNDIALS CVODE, variable-order BDF with Newton and a dense LU (needs
     /// the `cvode` feature).
     Cvode,
@@ -52,12 +56,18 @@ pub enum Method {
 
 /// A method name that is not one of [`Method::ALL`].
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
-#[error("unknown integrator `{0}`: expected one of rk4, dopri5, implicit-euler, cvode")]
+#[error("unknown integrator `{0}`: expected one of rk4, dopri5, implicit-euler, radau5, cvode")]
 pub struct UnknownMethod(pub String);
 
 impl Method {
     /// All methods, in the order the benchmarks list them.
-    pub const ALL: [Self; 4] = [Self::Rk4, Self::Dopri5, Self::ImplicitEuler, Self::Cvode];
+    pub const ALL: [Self; 5] = [
+        Self::Rk4,
+        Self::Dopri5,
+        Self::ImplicitEuler,
+        Self::Radau5,
+        Self::Cvode,
+    ];
 
     /// The method's name, as the command line spells it.
     #[must_use]
@@ -66,6 +76,7 @@ impl Method {
             Self::Rk4 => "rk4",
             Self::Dopri5 => "dopri5",
             Self::ImplicitEuler => "implicit-euler",
+            Self::Radau5 => "radau5",
             Self::Cvode => "cvode",
         }
     }
@@ -91,6 +102,7 @@ impl Method {
             Self::Rk4 => Box::new(railwear_rk4::Rk4::new(options)),
             Self::Dopri5 => Box::new(railwear_dopri5::Dopri5::new(options)),
             Self::ImplicitEuler => Box::new(railwear_implicit_euler::ImplicitEuler::new(options)),
+            Self::Radau5 => Box::new(railwear_radau5::Radau5::new(options)),
             #[cfg(feature = "cvode")]
             Self::Cvode => Box::new(railwear_cvode::Cvode::new(options)),
             #[cfg(not(feature = "cvode"))]

@@ -139,6 +139,28 @@ pub enum OdeError {
         /// The time reached \[s\].
         t: f64,
     },
+    /// A dense iteration matrix was asked for a system too large for one
+    /// (it would hold `dim * dim` values): declare a sparse Jacobian pattern
+    /// or choose a sparse linear solver.
+    #[error(
+        "{method}: a dense {dim} x {dim} iteration matrix is refused (at most {limit} states); declare a Jacobian pattern for the sparse path"
+    )]
+    DenseTooLarge {
+        /// The integrator's name.
+        method: &'static str,
+        /// The system's dimension.
+        dim: usize,
+        /// The largest dimension the dense path accepts.
+        limit: usize,
+    },
+    /// The system's sparsity pattern does not fit the system.
+    #[error("Jacobian pattern at t = {t}: {reason}")]
+    InvalidPattern {
+        /// The time the pattern was read at \[s\].
+        t: f64,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A SUNDIALS routine returned an error code.
     #[error("SUNDIALS {routine} returned {flag_name} ({flag}) at t = {t}")]
     Sundials {

@@ -27,6 +27,7 @@
 //! # assert_eq!(d[0], -2.0);
 //! ```
 
+pub mod colouring;
 mod error;
 mod integrator;
 mod options;
@@ -37,6 +38,7 @@ pub mod step_size;
 mod stop_times;
 mod system;
 
+pub use colouring::{ColouredDifferenceJacobian, ColumnColouring};
 pub use error::OdeError;
 pub use integrator::{Integrator, Landing, Step, check_initial_condition};
 pub use options::{AbsTol, Options, wrms_norm};

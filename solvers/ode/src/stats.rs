@@ -21,6 +21,12 @@ pub struct Statistics {
     pub lu_factorisations: u64,
     /// Newton iterations.
     pub newton_iterations: u64,
+    /// Solves with a factorised iteration matrix (forward and back
+    /// substitution); a method with several coupled matrices (Radau IIA's
+    /// real and complex systems) counts one per solve of all of them. 0 for
+    /// methods that do not count them.
+    #[serde(default)]
+    pub linear_solves: u64,
     /// Newton convergence failures.
     pub newton_failures: u64,
     /// Restarts at stop times and by [`Integrator::restart`](crate::Integrator::restart).
