@@ -30,6 +30,8 @@ mod common;
 // Not a file of benches/ itself: cargo would take it for a bench target.
 #[path = "groups/paper_e4.rs"]
 mod paper_e4;
+#[path = "groups/stiff_testset.rs"]
+mod stiff_testset;
 
 /// A benchmark problem: a system, where it starts, how long it runs, the
 /// size of each state component (for the absolute tolerances) and the
@@ -154,6 +156,12 @@ fn settings_for(method: Method, target: f64, problem: &Problem<TorsionalCreep>) 
                 .with_rtol(rtol)
                 .with_atol(problem.atol(rtol))
         }
+        // Not calibrated on this problem: Radau5 maps rtol to its order-3
+        // estimate so that the global error scales like rtol; the group
+        // prints the error reached beside the time.
+        Method::Radau5 => Options::default()
+            .with_rtol(target)
+            .with_atol(problem.atol(target)),
         Method::Cvode => {
             let rtol = 5e-9 * (target / 1e-6).powf(1.0 / 0.66);
             Options::default()
@@ -230,6 +238,6 @@ fn torsional_standin(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = common::criterion_config();
-    targets = torsional_standin, paper_e4::paper_e4
+    targets = torsional_standin, paper_e4::paper_e4, stiff_testset::stiff_testset
 }
 criterion_main!(benches);

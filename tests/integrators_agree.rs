@@ -155,7 +155,9 @@ fn check_problem<S: OdeSystem>(
         .map(|method| match method {
             Method::Rk4 => fixed_run(method, 4, h_rk4, system, y0, &times),
             Method::ImplicitEuler => fixed_run(method, 1, h_ie, system, y0, &times),
-            Method::Dopri5 | Method::Cvode => adaptive_run(method, system, y0, &times, &scale),
+            Method::Dopri5 | Method::Radau5 | Method::Cvode => {
+                adaptive_run(method, system, y0, &times, &scale)
+            }
         })
         .collect();
 

@@ -177,7 +177,9 @@ fn check_draw(draw: &Draw) -> Result<Vec<Worst>, TestCaseError> {
             Method::ImplicitEuler => {
                 run_fixed(FixedScheme::ImplicitEuler, &spectral, &y0, &times, h_ie)?
             }
-            Method::Dopri5 | Method::Cvode => run_adaptive(method, &spectral, &y0, &times, &exact),
+            Method::Dopri5 | Method::Radau5 | Method::Cvode => {
+                run_adaptive(method, &spectral, &y0, &times, &exact)
+            }
         };
         let mut w = Worst {
             method,
@@ -189,7 +191,7 @@ fn check_draw(draw: &Draw) -> Result<Vec<Worst>, TestCaseError> {
         {
             let ratio = match method {
                 // The measure of `k_adaptive`.
-                Method::Dopri5 | Method::Cvode => {
+                Method::Dopri5 | Method::Radau5 | Method::Cvode => {
                     let atol = common::ADAPTIVE_ATOL + common::ADAPTIVE_RTOL * size(reference);
                     scaled_max_error(y, reference, common::ADAPTIVE_RTOL, atol) / k_adaptive(method)
                 }

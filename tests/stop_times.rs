@@ -173,6 +173,12 @@ fn configs(problem: &Problem) -> Vec<Config> {
             },
         },
         Config {
+            label: "radau5",
+            method: Method::Radau5,
+            options: Options::default().with_tolerances(RTOL, ATOL),
+            check: tolerances(K_RADAU5),
+        },
+        Config {
             label: "cvode",
             method: Method::Cvode,
             options: Options::default().with_tolerances(RTOL, ATOL),
@@ -187,6 +193,11 @@ fn configs(problem: &Problem) -> Vec<Config> {
 /// 99th percentile 1.5, largest 2.8 (the restarts at the breaks add a
 /// start-up error each); about 4 times the largest.
 const K_DOPRI5: f64 = 10.0;
+/// Tolerance factor of Radau5, as for [`K_DOPRI5`]: set to Dormand-Prince's
+/// (its tolerances are mapped to the order-3 estimate so that the global
+/// error scales like rtol, and it restarts at every break with the
+/// stiffly accurate first-step estimate).
+const K_RADAU5: f64 = 10.0;
 /// Tolerance factor of CVODE, as for [`K_DOPRI5`]. Measured over 1000 draws:
 /// median 9.3, 99th percentile 71, largest 114 (BDF restarts at order 1
 /// after every break); about 4 times the largest.

@@ -46,6 +46,7 @@ impl Solver {
             Self::Own(Method::Rk4) => "rk4",
             Self::Own(Method::Dopri5) => "dopri5",
             Self::Own(Method::ImplicitEuler) => "implicit_euler",
+            Self::Own(Method::Radau5) => "radau5",
             Self::Own(Method::Cvode) => "cvode",
             Self::DiffsolBdf => "diffsol_bdf",
         }
@@ -339,7 +340,7 @@ fn initial_order(solver: Solver) -> f64 {
         Solver::Own(Method::Rk4) => 4.0,
         Solver::Own(Method::ImplicitEuler) => 1.0,
         // Tolerance-proportional for the adaptive methods, less for BDF.
-        Solver::Own(Method::Dopri5) => 1.0,
+        Solver::Own(Method::Dopri5 | Method::Radau5) => 1.0,
         Solver::Own(Method::Cvode) | Solver::DiffsolBdf => 0.8,
     }
 }
