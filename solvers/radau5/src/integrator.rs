@@ -398,6 +398,14 @@ impl Radau5 {
         self.ws.as_ref().is_some_and(|ws| ws.linear.is_sparse())
     }
 
+    /// Symbolic analyses (column ordering and elimination structure) of
+    /// the sparse pattern since init: 1 for a fixed pattern, one more per
+    /// change of [`OdeSystem::jacobian_pattern_key`]; 0 on the dense path.
+    #[must_use]
+    pub fn pattern_analyses(&self) -> u64 {
+        self.ws.as_ref().map_or(0, |ws| ws.linear.analyses())
+    }
+
     /// The step the controller will try next \[s\], if it has one.
     #[must_use]
     pub fn next_step_size(&self) -> Option<f64> {

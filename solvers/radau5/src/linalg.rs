@@ -413,7 +413,7 @@ pub enum LinearSolver {
 /// The iteration matrices, dense or sparse.
 pub(crate) enum Linear {
     Dense(Box<Dense>),
-    Sparse(Box<Sparse>),
+    Sparse(Box<Sparse>, u64),
 }
 
 impl std::fmt::Debug for Linear {
@@ -424,7 +424,7 @@ impl std::fmt::Debug for Linear {
                 .field("n", &d.n)
                 .field("source", &d.source)
                 .finish_non_exhaustive(),
-            Self::Sparse(s) => f
+            Self::Sparse(s, _) => f
                 .debug_struct("Sparse")
                 .field("n", &s.n)
                 .field("nnz", &s.pattern.nnz())
@@ -463,7 +463,7 @@ impl Linear {
         };
         match (sparse, pattern) {
             (true, Some(p)) => Sparse::new(system, key, p)
-                .map(|s| Self::Sparse(Box::new(s)))
+                .map(|s| Self::Sparse(Box::new(s), 1))
                 .map_err(BuildError::Setup),
             (_, pattern) => {
                 if n > crate::DENSE_MAX_DIM {
@@ -484,7 +484,15 @@ impl Linear {
 
     /// Whether this is the sparse path.
     pub(crate) fn is_sparse(&self) -> bool {
-        matches!(self, Self::Sparse(_))
+        matches!(self, Self::Sparse(..))
+    }
+
+    /// Symbolic analyses of a sparse pattern done so far (0 on the dense path).
+    pub(crate) fn analyses(&self) -> u64 {
+        match self {
+            Self::Dense(_) => 0,
+            Self::Sparse(_, count) => *count,
+        }
     }
 
     /// Re-analyses the sparse pattern if the system's key at `t` changed.
@@ -494,7 +502,7 @@ impl Linear {
         system: &S,
         t: f64,
     ) -> Result<bool, SetupError> {
-        let Self::Sparse(s) = self else {
+        let Self::Sparse(s, count) = self else {
             return Ok(false);
         };
         let key = system.jacobian_pattern_key(t);
@@ -507,6 +515,7 @@ impl Linear {
             )));
         };
         **s = Sparse::new(system, key, pattern)?;
+        *count += 1;
         Ok(true)
     }
 
@@ -545,7 +554,7 @@ impl Linear {
                     return Err(RhsError::NonFinite { index });
                 }
             }
-            Self::Sparse(s) => {
+            Self::Sparse(s, _) => {
                 match (s.source, &mut s.coloured) {
                     (Source::Coloured, Some(coloured)) => {
                         stats.jacobian_rhs_evaluations += coloured.compute(
@@ -573,7 +582,7 @@ impl Linear {
     pub(crate) fn factorise(&mut self, fac1: f64, alphn: f64, betan: f64) -> Result<(), Singular> {
         match self {
             Self::Dense(d) => d.factorise(fac1, alphn, betan),
-            Self::Sparse(s) => s.factorise(fac1, alphn, betan),
+            Self::Sparse(s, _) => s.factorise(fac1, alphn, betan),
         }
     }
 
@@ -581,7 +590,7 @@ impl Linear {
     pub(crate) fn solve_real(&mut self, v: &mut [f64]) {
         match self {
             Self::Dense(d) => d.real.solve_in_place(v),
-            Self::Sparse(s) => s.solve_real(v),
+            Self::Sparse(s, _) => s.solve_real(v),
         }
     }
 
@@ -589,7 +598,7 @@ impl Linear {
     pub(crate) fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
         match self {
             Self::Dense(d) => d.solve_complex(re, im),
-            Self::Sparse(s) => s.solve_complex(re, im),
+            Self::Sparse(s, _) => s.solve_complex(re, im),
         }
     }
 }

@@ -233,3 +233,106 @@ fn five_thousand_states_run_without_dense_allocation() {
         other => panic!("expected DenseTooLarge, got {other:?}"),
     }
 }
+
+/// The chain whose pattern changes at a stop time (at `t_switch` the
+/// coupling between masses 0 and 1 gains a spurious structural entry
+/// `dv_0'/dv_1`, value 0): the integrator must re-analyse exactly once, at
+/// the stop time, and integrate to the same result as with the fixed
+/// pattern (the matrices are equal; only the structure differs).
+struct SwitchingPattern<'a> {
+    chain: &'a MassSpringChain,
+    t_switch: f64,
+}
+
+impl SwitchingPattern<'_> {
+    fn extra(&self, t: f64) -> bool {
+        t >= self.t_switch
+    }
+}
+
+impl OdeSystem for SwitchingPattern<'_> {
+    fn dim(&self) -> usize {
+        self.chain.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        self.chain.rhs(t, y, dydt)
+    }
+    fn jacobian_pattern_key(&self, t: f64) -> u64 {
+        u64::from(self.extra(t))
+    }
+    fn jacobian_pattern(&self, t: f64) -> Option<SparsityPattern> {
+        let base = self.chain.jacobian_pattern(t)?;
+        if !self.extra(t) {
+            return Some(base);
+        }
+        let n = self.chain.n_masses();
+        let mut entries = Vec::new();
+        for j in 0..base.dim() {
+            for &r in &base.row_indices()[base.col_starts()[j]..base.col_starts()[j + 1]] {
+                entries.push((r, j));
+            }
+        }
+        entries.push((n, n + 1));
+        SparsityPattern::from_entries(base.dim(), &entries).ok()
+    }
+    fn has_sparse_jacobian(&self) -> bool {
+        true
+    }
+    fn sparse_jacobian(&self, t: f64, y: &[f64], values: &mut [f64]) -> Result<(), RhsError> {
+        let pattern = self.jacobian_pattern(t).ok_or(RhsError::NoJacobian)?;
+        let base = self.chain.jacobian_pattern(t).ok_or(RhsError::NoJacobian)?;
+        let mut base_values = vec![0.0; base.nnz()];
+        self.chain.sparse_jacobian(t, y, &mut base_values)?;
+        values.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..base.dim() {
+            for k in base.col_starts()[j]..base.col_starts()[j + 1] {
+                let r = base.row_indices()[k];
+                if let Some(p) = pattern.position(r, j) {
+                    values[p] = base_values[k];
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn pattern_is_reanalysed_only_when_its_key_changes() {
+    let chain = MassSpringChain::lightly_damped();
+    let t_switch = 1e-3;
+    let switching = SwitchingPattern {
+        chain: &chain,
+        t_switch,
+    };
+    let options = Options::default().with_tolerances(1e-6, 1e-9);
+    let mut radau = Radau5::new(options.clone())
+        .with_tuning(Tuning::default().with_linear_solver(LinearSolver::Sparse));
+    radau.set_stop_times(&[t_switch]).unwrap();
+    radau.init(&switching, 0.0, &chain.initial_state()).unwrap();
+    radau.advance_to(&switching, 0.5 * t_switch).unwrap();
+    assert_eq!(radau.pattern_analyses(), 1);
+    radau.advance_to(&switching, 3e-3).unwrap();
+    assert_eq!(
+        radau.pattern_analyses(),
+        2,
+        "one re-analysis at the stop time"
+    );
+
+    let mut fixed = Radau5::new(options)
+        .with_tuning(Tuning::default().with_linear_solver(LinearSolver::Sparse));
+    fixed.set_stop_times(&[t_switch]).unwrap();
+    fixed.init(&chain, 0.0, &chain.initial_state()).unwrap();
+    fixed.advance_to(&chain, 3e-3).unwrap();
+    assert_eq!(fixed.pattern_analyses(), 1);
+    let n = chain.n_masses();
+    let d = radau.state()[..n]
+        .iter()
+        .zip(&fixed.state()[..n])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
+        / 1e-3;
+    println!("switching vs fixed pattern: {d:.3e} of the amplitude");
+    // Same matrices, different structure and so different pivoting:
+    // round-off, amplified at most to the tolerance through the controller.
+    assert!(d < 1e-5, "{d}");
+}
