@@ -10,8 +10,10 @@
 //! | [`Rober`], [`VanDerPol`] | stiff integrators | Test Set for IVP Solvers (Mazzia, Magherini, Bari) |
 //! | [`Brusselator1d`] | band, sparse direct and Krylov solvers on 2 000 stiff states | none (solvers cross-checked); Hairer and Wanner II, BRUSS |
 //! | [`MovingCoupling`] | a Jacobian pattern that changes at stop times | matrix exponential per piece |
+//! | [`MassSpringChain`] | sparse Jacobians, colouring, lightly damped stiff spectra | analytic Jacobian |
 //! | [`TorsionalCreep`] | the benchmark stand-in for the plant's 300 Hz torsion | none (cross-checked) |
 
+mod chain;
 mod linear;
 mod oscillator;
 mod piecewise;
@@ -19,6 +21,7 @@ mod sparse;
 mod stiff;
 mod torsion;
 
+pub use chain::MassSpringChain;
 pub use linear::{LinearSystem, LinearSystemError, TwoDofLinear};
 pub use oscillator::ForcedOscillator;
 pub use piecewise::PiecewiseForcing;
