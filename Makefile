@@ -69,11 +69,11 @@ fmu-test: fmu venv
 	$(VENV)/bin/fmpy validate railwear.fmu
 	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/e4-reference.csv
 
-# The Python package: built by maturin into .venv with the test profile (the
-# optimised profile `cargo nextest` has just built, so the Rust and Python
-# builds share their dependencies in target/), then its tests, which compare
-# it with the command line built above.
+# The Python package: built by maturin into .venv (release: maturin's test
+# profile would build a test harness, not the module; the release build shares
+# target/ with `make reproduce`), then its tests, which compare it with the
+# command line that nextest has just built.
 pytest: deps venv
 	CARGO_TARGET_DIR="$(CURDIR)/target" VIRTUAL_ENV="$(CURDIR)/$(VENV)" \
-		PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/maturin develop --profile test --quiet
+		PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/maturin develop --release --quiet
 	CARGO_TARGET_DIR="$(CURDIR)/target" $(PYTHON) -m pytest -q python/tests
