@@ -2,6 +2,10 @@
 //! real and complex systems, embedded error estimate, Gustafsson's step
 //! control, reuse of the Jacobian and of the factorisations.
 
+// Index loops over the parallel stage arrays mirror the method's formulas
+// (RADAU5's loops over components) more clearly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use railwear_ode::{
     Branch, Integrator, Landing, OdeError, OdeSystem, Options, RhsError, Statistics, Step,
     StopTimes, check_initial_condition, clamp_step, eval_rhs, step_size,

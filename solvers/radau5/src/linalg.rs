@@ -4,6 +4,10 @@
 //! once) or sparse (symbolic analysis once per pattern key, numeric
 //! refactorisation at each change of `h` or `J`).
 
+// Index loops over the parallel stage arrays mirror the method's formulas
+// (RADAU5's loops over components) more clearly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting::{factor, solve};
 use faer::perm::PermRef;

@@ -2,7 +2,12 @@
 //! factorisations (real and complex), faer's scratch and every work vector
 //! are allocated once.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::needless_range_loop
+)]
 // A global allocator needs `unsafe impl GlobalAlloc`; it only forwards to
 // the system allocator.
 #![allow(unsafe_code)]

@@ -1,7 +1,12 @@
 //! Observed order of the collocation solution at fixed steps on the 300 Hz
 //! forced oscillator: 5 (Radau IIA with three stages, order 2s - 1).
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::needless_range_loop
+)]
 
 use railwear_ode::{Integrator, Options};
 use railwear_radau5::Radau5;

@@ -2,7 +2,12 @@
 //! column-coloured differences against the analytic sparse Jacobian, and a
 //! 5,000-state system integrated without any `n x n` allocation.
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::needless_range_loop
+)]
 // A global allocator needs `unsafe impl GlobalAlloc`; it only forwards to
 // the system allocator.
 #![allow(unsafe_code)]

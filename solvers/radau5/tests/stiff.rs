@@ -6,7 +6,12 @@
 //! tolerances): ROBER worst relative error 1.2e-7 at rtol 1e-8 (2273
 //! steps), VDPOL 6.9e-7 at rtol 1e-8 (3086 steps).
 
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::needless_range_loop
+)]
 
 use railwear_ode::{AbsTol, Integrator, OdeSystem, Options, Statistics};
 use railwear_radau5::Radau5;
