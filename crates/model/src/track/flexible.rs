@@ -6,10 +6,13 @@
 //!   consistent mass with rotary inertia, shape functions for a moving contact);
 //! - [`spec`]: the scenario-file parameters (TRACK.md section 3) and their validation;
 //! - [`assembly`]: the DOF map, the sparse global `M`, `K`, `C`, the
-//!   frequency domain's complex dynamic stiffness, static point loads.
+//!   frequency domain's complex dynamic stiffness, static point loads;
+//! - [`fe_plant`]: the full FE time-domain plant with the moving wheel
+//!   (an [`OdeSystem`](railwear_ode::OdeSystem) with a sparse Jacobian).
 
 pub mod assembly;
 pub mod element;
+pub mod fe_plant;
 pub mod sparse_lu;
 pub mod spec;
 
@@ -18,6 +21,7 @@ pub use assembly::{
     StaticDeflection, StaticSolver, multiply,
 };
 pub use element::{BeamElement, BeamSection, ElementMatrix};
+pub use fe_plant::{FlexiblePlant, MAX_DENSE_JACOBIAN_STATES, MassModel, WheelPlacement};
 pub use sparse_lu::SparseLu;
 pub use spec::{
     BallastMass, BallastMassSpec, DiscreteSupport, EndCondition, FlexibleTrackParams,

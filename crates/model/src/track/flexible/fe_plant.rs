@@ -1,0 +1,1141 @@
+//! The full finite-element plant of the flexible track (TRACK.md 1.4-1.6):
+//! every free rail node, sleeper (and ballast mass) as states, a semi-active
+//! device with its own current state at each chosen sleeper, and any
+//! MODEL.md wheelset on a moving contact.
+//!
+//! # State vector
+//! `[q (n), u = q' (n), wheel modes (z, dz per vertical mode), torsion
+//! (phi, dphi per torsional mode), device currents i_act[j]]`, where `q` are
+//! the track's degrees of freedom in [`DofMap`](super::DofMap) order
+//! (`w[i]`, `theta[i]`, `z_s[j]`, `z_b[j]`) and `u` their velocities
+//! (`dw[i]`, `dtheta[i]`, `dz_s[j]`, `dz_b[j]`).
+//!
+//! # Equations
+//! `M u' = g = -K q - C u - N N(s) - sum_j F_act,j e_sj`, `q' = u`: the
+//! contact force acts on the element under the wheel through the same
+//! shape functions that interpolate the deflection there,
+//! `w_c = N(s)^T q_e`, `dw_c/dt = N(s)^T u_e + v dN/dx(s)^T q_e`, with the
+//! normal force of MODEL.md section 3 on the compression
+//! `delta = w_c - w_P + h(xi) - z_w` (TRACK.md 1.4). The wheelset's
+//! vertical modes see `N - P`, the torsional modes the dynamic creep force,
+//! exactly as in the lumped [`Plant`](crate::Plant) (the same
+//! [`Contact`], [`CreepLaw`] and [`Mode`] code).
+//!
+//! # Mass matrix (the choice that keeps the Jacobian sparse)
+//! An explicit ODE `y' = F(y)` with the consistent mass needs `M^-1`, and
+//! `M^-1 K` is a dense matrix: a sparse Jacobian is impossible with it. So
+//! the plant offers two mass models ([`MassModel`]):
+//! - [`MassModel::Lumped`] (the default): the HRZ diagonal lumping of the
+//!   consistent element mass (every diagonal term, rotary inertia
+//!   included, scaled so that the element's translational mass `m_r l` is
+//!   kept). `F` then has a sparse analytic Jacobian (the pattern of `K`
+//!   plus the 4 x 4 contact block of the element under the wheel, the
+//!   wheelset's rows and columns and the devices'), exposed through
+//!   [`OdeSystem::jacobian_pattern`] for sparse implicit integrators. For
+//!   the 10 elements per bay of TRACK.md the lumping changes the
+//!   pinned-pinned frequency by well under 1 % (the element is 0.06 m, the
+//!   pinned-pinned half wavelength 0.6 m).
+//! - [`MassModel::Consistent`]: the consistent mass, with `M^-1` applied by
+//!   a banded Cholesky factorisation computed once (the DOFs are ordered
+//!   along the track, so `M` is banded with half-bandwidth <= 5 and the
+//!   factor has no fill outside the band): O(n) per right-hand side. It has
+//!   no analytic Jacobian (it would be dense); use it with explicit
+//!   integrators, or use the modal formulation.
+//!
+//! # Stop times
+//! The right-hand side's slope is discontinuous where the wheel crosses a
+//! node (the element changes): [`FlexiblePlant::stop_times`] lists those
+//! times, [`OdeSystem::rhs_left`] evaluates with the element to the left,
+//! and the Jacobian's pattern key is the element index.
+
+// The CSC and band loops index several arrays with one position, as the
+// formulas do; iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
+
+use std::sync::Arc;
+
+use railwear_ode::{Branch, OdeSystem, RhsError, SparsityPattern};
+
+use super::assembly::FlexibleTrack;
+use super::spec::FlexibleTrackParams;
+use crate::contact::{Contact, NormalForce};
+use crate::creep::{CreepForce, CreepLaw};
+use crate::device::{ControlInput, ControlLaw, CurrentDemand, Device};
+use crate::error::{ModelError, positive};
+use crate::irregularity::Irregularity;
+use crate::spec::ModelSpec;
+use crate::wheelset::Mode;
+
+/// Largest state dimension for which the dense [`OdeSystem::jacobian`]
+/// (an `n x n` column-major matrix) is filled; above it the plant refuses
+/// with an error naming the sparse path (2000 states are a 32 MB matrix).
+pub const MAX_DENSE_JACOBIAN_STATES: usize = 2000;
+
+/// How the rail's mass enters the time-domain equations (see the module
+/// documentation for why there are two).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MassModel {
+    /// HRZ diagonal lumping of the consistent mass: sparse analytic Jacobian.
+    #[default]
+    Lumped,
+    /// The consistent mass through a banded Cholesky factorisation: no
+    /// analytic Jacobian (explicit integrators only).
+    Consistent,
+}
+
+/// Where the wheel starts and where the static reference `w_P` is taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelPlacement {
+    /// Wheel position at `t = 0`, `x_0` \[m\] along the rail (in `(0, L)`).
+    pub start: f64,
+    /// Reference position of `w_P` \[m\] (TRACK.md 1.4: mid-span by default).
+    pub reference: f64,
+}
+
+impl WheelPlacement {
+    /// Both at the mid-span of the central bay of `track`
+    /// ([`FlexibleTrack::central_midspan`]).
+    #[must_use]
+    pub fn central(track: &FlexibleTrack) -> Self {
+        let x = track.central_midspan();
+        Self {
+            start: x,
+            reference: x,
+        }
+    }
+}
+
+/// A device at one sleeper, with where its states live.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PlacedDevice {
+    sleeper: usize,
+    dof: usize,
+    device: Device,
+}
+
+/// Every intermediate quantity of the contact at `(t, y)`.
+#[derive(Debug, Clone, Copy, Default)]
+struct ContactPoint {
+    x_w: f64,
+    xi: f64,
+    shape: [f64; 4],
+    slope: [f64; 4],
+    dofs: [Option<usize>; 4],
+    w_c: f64,
+    dw_c: f64,
+    h: f64,
+    dh: f64,
+    zw: f64,
+    delta: f64,
+    normal: NormalForce,
+    eps: f64,
+    creepage: f64,
+    creep: CreepForce,
+    t_dyn: f64,
+}
+
+/// The banded Cholesky factor `L` of an SPD matrix (`A = L L^T`), rows
+/// stored with `b + 1` entries each (`L[i][j]` for `j` in `i - b..=i`).
+#[derive(Debug, Clone)]
+struct BandCholesky {
+    n: usize,
+    b: usize,
+    l: Vec<f64>,
+}
+
+impl BandCholesky {
+    fn new(pattern: &SparsityPattern, values: &[f64]) -> Result<Self, ModelError> {
+        let n = pattern.dim();
+        let (lo, hi) = pattern.bandwidths();
+        let b = lo.max(hi);
+        let mut l = vec![0.0; n * (b + 1)];
+        let at = |i: usize, j: usize| i * (b + 1) + (i - j);
+        for i in 0..n {
+            for j in i.saturating_sub(b)..=i {
+                let mut s = pattern.position(i, j).map_or(0.0, |k| values[k]);
+                for k in i.saturating_sub(b).max(j.saturating_sub(b))..j {
+                    s -= l[at(i, k)] * l[at(j, k)];
+                }
+                if i == j {
+                    if s.is_nan() || s <= 0.0 {
+                        return Err(ModelError::LinearSolve {
+                            what: "Cholesky factorisation of the mass matrix",
+                            reason: format!("pivot {s} at row {i} is not positive"),
+                        });
+                    }
+                    l[at(i, i)] = s.sqrt();
+                } else {
+                    l[at(i, j)] = s / l[at(j, j)];
+                }
+            }
+        }
+        Ok(Self { n, b, l })
+    }
+
+    /// Solves `A x = r` in place.
+    fn solve(&self, r: &mut [f64]) {
+        let b = self.b;
+        let at = |i: usize, j: usize| i * (b + 1) + (i - j);
+        for i in 0..self.n {
+            let mut s = r[i];
+            for k in i.saturating_sub(b)..i {
+                s -= self.l[at(i, k)] * r[k];
+            }
+            r[i] = s / self.l[at(i, i)];
+        }
+        for i in (0..self.n).rev() {
+            let mut s = r[i];
+            for k in i + 1..(i + b + 1).min(self.n) {
+                s -= self.l[at(k, i)] * r[k];
+            }
+            r[i] = s / self.l[at(i, i)];
+        }
+    }
+}
+
+/// The full FE wheelset/flexible-track plant (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct FlexiblePlant {
+    track: FlexibleTrack,
+    n: usize,
+    speed: f64,
+    radius: f64,
+    load: f64,
+    placement: WheelPlacement,
+    w_p: f64,
+    vertical: Vec<Mode>,
+    torsional: Vec<Mode>,
+    contact: Contact,
+    creep: CreepLaw,
+    eps0: f64,
+    preload_force: f64,
+    irregularity: Irregularity,
+    stiffness: Vec<f64>,
+    damping: Vec<f64>,
+    mass_model: MassModel,
+    inverse_mass: Vec<f64>,
+    cholesky: Option<BandCholesky>,
+    devices: Vec<PlacedDevice>,
+    wheel0: usize,
+    torsion0: usize,
+    current0: usize,
+    dim: usize,
+    state_names: Vec<String>,
+    output_names: Vec<String>,
+    current_demands: Vec<f64>,
+    control_law: Option<Arc<dyn ControlLaw>>,
+}
+
+/// The derived outputs after the states (before the per-device ones).
+const DERIVED_OUTPUTS: [&str; 16] = [
+    "T",
+    "eps",
+    "xi",
+    "x_w",
+    "h",
+    "dh",
+    "N",
+    "delta",
+    "T_c",
+    "s",
+    "w",
+    "W",
+    "w_c",
+    "dw_c",
+    "z_wheel",
+    "contact_loss",
+];
+
+impl FlexiblePlant {
+    /// Assembles the plant: the wheelset, contact, creep law, irregularity
+    /// and speed of `spec` (its `track` is not used: `track` replaces it),
+    /// the flexible track `track`, the wheel's placement, the mass model.
+    ///
+    /// # Errors
+    /// [`ModelError`] naming the first offending parameter: those of the
+    /// lumped plant, of [`FlexibleTrack::new`], `placement.start` /
+    /// `placement.reference` off the rail's interior, or a mass matrix that
+    /// is not positive definite.
+    pub fn new(
+        spec: &ModelSpec,
+        track: &FlexibleTrackParams,
+        placement: WheelPlacement,
+        mass_model: MassModel,
+    ) -> Result<Self, ModelError> {
+        let speed = positive("speed", spec.speed)?;
+        let radius = positive("wheelset.radius", spec.wheelset.radius)?;
+        let load = positive("wheelset.load", spec.wheelset.load)?;
+        for (key, list) in [
+            ("wheelset.vertical", &spec.wheelset.vertical),
+            ("wheelset.torsional", &spec.wheelset.torsional),
+        ] {
+            if list.is_empty() {
+                return Err(ModelError::Empty {
+                    key: key.into(),
+                    hint: "give at least one mode",
+                });
+            }
+        }
+        let vertical = spec
+            .wheelset
+            .vertical
+            .iter()
+            .enumerate()
+            .map(|(i, m)| Mode::new(m, &format!("wheelset.vertical[{i}]")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let torsional = spec
+            .wheelset
+            .torsional
+            .iter()
+            .enumerate()
+            .map(|(i, m)| Mode::new(m, &format!("wheelset.torsional[{i}]")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let contact = Contact::new(&spec.contact, load)?;
+        let creep = CreepLaw::new(&spec.creep, speed)?;
+        let eps0 = creep.steady_creepage(spec.creep.preload_ratio, load)?;
+        let preload_force = creep.force(eps0, load).force;
+        let irregularity = Irregularity::new(&spec.irregularity)?;
+        let track = FlexibleTrack::new(track)?;
+        let length = track.length();
+        for (key, x) in [
+            ("placement.start", placement.start),
+            ("placement.reference", placement.reference),
+        ] {
+            if x.is_nan() || x <= 0.0 || x >= length {
+                return Err(ModelError::OutOfRange {
+                    key: key.into(),
+                    value: x,
+                    valid: "a position inside the rail, in (0, n_bays d) m",
+                });
+            }
+        }
+        let w_p = track.static_point_load(placement.reference, -load)?.at_load;
+        let n = track.dofs().len();
+        let stiffness = track.stiffness();
+        let damping = track.damping();
+        let pattern = track.pattern().clone();
+        let mass = track.mass().to_vec();
+        // HRZ: every diagonal term of the consistent element mass scaled by
+        // m_r l / (M_11 + M_33); sleeper and ballast masses are diagonal already.
+        let me = track.element().mass();
+        let ml = track.element().section().mass_per_length * track.element().length();
+        let hrz = ml / (me[0][0] + me[2][2]);
+        let mut inverse_mass = vec![0.0; n];
+        for (k, slot) in inverse_mass.iter_mut().enumerate() {
+            let diag = pattern.position(k, k).map_or(0.0, |p| mass[p]);
+            let rail = matches!(
+                track.dofs().dof(k),
+                Some(super::Dof::Deflection(_) | super::Dof::Rotation(_))
+            );
+            let m = if rail { hrz * diag } else { diag };
+            if m.is_nan() || m <= 0.0 {
+                return Err(ModelError::OutOfRange {
+                    key: format!("mass of {}", track.dofs().names()[k]),
+                    value: m,
+                    valid: "a positive mass (every degree of freedom needs inertia)",
+                });
+            }
+            *slot = 1.0 / m;
+        }
+        let cholesky = match mass_model {
+            MassModel::Lumped => None,
+            MassModel::Consistent => Some(BandCholesky::new(&pattern, &mass)?),
+        };
+        let devices: Vec<PlacedDevice> = track
+            .params()
+            .devices
+            .iter()
+            .filter_map(|d| {
+                track.dofs().sleeper(d.sleeper).map(|dof| PlacedDevice {
+                    sleeper: d.sleeper,
+                    dof,
+                    device: d.device,
+                })
+            })
+            .collect();
+        let nv = vertical.len();
+        let nt = torsional.len();
+        let wheel0 = 2 * n;
+        let torsion0 = wheel0 + 2 * nv;
+        let current0 = torsion0 + 2 * nt;
+        let dim = current0 + devices.len();
+        let mut state_names = track.dofs().names().to_vec();
+        state_names.extend(track.dofs().names().iter().map(|s| format!("d{s}")));
+        for m in &vertical {
+            state_names.push(format!("z_{}", m.name));
+            state_names.push(format!("dz_{}", m.name));
+        }
+        for m in &torsional {
+            state_names.push(m.name.clone());
+            state_names.push(format!("d{}", m.name));
+        }
+        for d in &devices {
+            state_names.push(format!("i_act[{}]", d.sleeper));
+        }
+        let mut seen = std::collections::BTreeSet::new();
+        for name in &state_names {
+            if !seen.insert(name.as_str()) || DERIVED_OUTPUTS.contains(&name.as_str()) {
+                return Err(ModelError::Conflict {
+                    key: format!("state `{name}`"),
+                    reason: "mode names must give unique state names that differ from the output names",
+                });
+            }
+        }
+        let mut output_names = state_names.clone();
+        output_names.extend(DERIVED_OUTPUTS.iter().map(|s| (*s).to_string()));
+        for d in &devices {
+            output_names.push(format!("F_act[{}]", d.sleeper));
+        }
+        for d in &devices {
+            output_names.push(format!("i_des[{}]", d.sleeper));
+        }
+        for d in &devices {
+            output_names.push(format!("ddz_s[{}]", d.sleeper));
+        }
+        let current_demands = vec![0.0; devices.len()];
+        Ok(Self {
+            track,
+            n,
+            speed,
+            radius,
+            load,
+            placement,
+            w_p,
+            vertical,
+            torsional,
+            contact,
+            creep,
+            eps0,
+            preload_force,
+            irregularity,
+            stiffness,
+            damping,
+            mass_model,
+            inverse_mass,
+            cholesky,
+            devices,
+            wheel0,
+            torsion0,
+            current0,
+            dim,
+            state_names,
+            output_names,
+            current_demands,
+            control_law: None,
+        })
+    }
+
+    /// The assembled track.
+    #[must_use]
+    pub fn track(&self) -> &FlexibleTrack {
+        &self.track
+    }
+
+    /// Number of track degrees of freedom n (the state has `2 n` track states).
+    #[must_use]
+    pub fn track_dofs(&self) -> usize {
+        self.n
+    }
+
+    /// The mass model.
+    #[must_use]
+    pub fn mass_model(&self) -> MassModel {
+        self.mass_model
+    }
+
+    /// Vehicle speed v [m/s].
+    #[must_use]
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// Static wheel load P \[N\].
+    #[must_use]
+    pub fn load(&self) -> f64 {
+        self.load
+    }
+
+    /// The wheel's start and reference positions.
+    #[must_use]
+    pub fn placement(&self) -> WheelPlacement {
+        self.placement
+    }
+
+    /// The static rail deflection `w_P` \[m\] (negative: down) under the
+    /// wheel load P at the reference position (TRACK.md 1.4).
+    #[must_use]
+    pub fn reference_deflection(&self) -> f64 {
+        self.w_p
+    }
+
+    /// The wheel position `x_w = x_0 + v t` \[m\] at time `t` \[s\].
+    #[must_use]
+    pub fn wheel_position(&self, t: f64) -> f64 {
+        self.placement.start + self.speed * t
+    }
+
+    /// State names in state-vector order (`w[12]`, `dz_s[3]`, `z_w`, `i_act[3]`, ...).
+    #[must_use]
+    pub fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+
+    /// Output names: the states, then `T` \[N\], `eps` [-], `xi` \[m\] (distance
+    /// run, `v t`), `x_w` \[m\], `h` \[m\], `dh` [m/s], `N` \[N\], `delta` \[m\],
+    /// `T_c` \[N\], `s` [-], `w` \[N\] (abrasion rate `-T eps`), `W` [J/m]
+    /// (wear number `-T_c s`), `w_c` \[m\] (rail deflection under the
+    /// wheel), `dw_c` [m/s], `z_wheel` \[m\], `contact_loss` (1 when N = 0),
+    /// then for each device `F_act[j]` \[N\], then `i_des[j]` \[A\], then
+    /// `ddz_s[j]` [m/s^2] (its sensor: its sleeper's acceleration).
+    #[must_use]
+    pub fn output_names(&self) -> &[String] {
+        &self.output_names
+    }
+
+    /// Index of a state by name.
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownName`] listing the states.
+    pub fn state_index(&self, name: &str) -> Result<usize, ModelError> {
+        find(&self.state_names, name, "state")
+    }
+
+    /// Index of an output by name.
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownName`] listing the outputs.
+    pub fn output_index(&self, name: &str) -> Result<usize, ModelError> {
+        find(&self.output_names, name, "output")
+    }
+
+    /// The sleepers that carry a device, in the order of their states.
+    #[must_use]
+    pub fn device_sleepers(&self) -> Vec<usize> {
+        self.devices.iter().map(|d| d.sleeper).collect()
+    }
+
+    /// Sets the held current demand i_des \[A\] of the device at `sleeper`
+    /// (used when its controller is external; clamped to [0, i_max]). It is
+    /// an input: restart the integrator after changing it.
+    ///
+    /// # Errors
+    /// [`ModelError::OutOfRange`] (key `sleeper`) if no device sits there.
+    pub fn set_current_demand(&mut self, sleeper: usize, current: f64) -> Result<(), ModelError> {
+        let k = self
+            .devices
+            .iter()
+            .position(|d| d.sleeper == sleeper)
+            .ok_or(ModelError::OutOfRange {
+                key: "sleeper".into(),
+                value: sleeper as f64,
+                valid: "a sleeper that carries a device (see device_sleepers)",
+            })?;
+        self.current_demands[k] = if current.is_finite() { current } else { 0.0 };
+        Ok(())
+    }
+
+    /// Replaces the law of every device by `law`, evaluated inside the
+    /// right-hand side with each device's own sensor (its sleeper's
+    /// displacement, velocity, acceleration); `None` goes back to the
+    /// spec's laws. The law's slopes feed the analytic Jacobian.
+    pub fn set_control_law(&mut self, law: Option<Arc<dyn ControlLaw>>) {
+        self.control_law = law;
+    }
+
+    /// The times \[s\] in `(t0, t_end]` at which the wheel crosses a node:
+    /// the stop times to give the integrator.
+    #[must_use]
+    pub fn stop_times(&self, t0: f64, t_end: f64) -> Vec<f64> {
+        let nodes = self.track.element_count() + 1;
+        (0..nodes)
+            .map(|i| (self.track.node_position(i) - self.placement.start) / self.speed)
+            .filter(|&t| t > t0 && t <= t_end)
+            .collect()
+    }
+
+    /// Element index and local coordinate under the wheel at `t` on `branch`.
+    fn locate(&self, t: f64, branch: Branch) -> Result<(usize, f64), RhsError> {
+        let x = self.wheel_position(t);
+        let loc = self.track.element_at(x).ok_or_else(|| {
+            RhsError::Failed(format!(
+                "the wheel is off the rail at x_w = {x} m (the rail is {} m long)",
+                self.track.length()
+            ))
+        })?;
+        let l = self.track.element().length();
+        if branch == Branch::Left && loc.element > 0 && loc.local <= 1e-9 * l {
+            Ok((loc.element - 1, l))
+        } else {
+            Ok((loc.element, loc.local))
+        }
+    }
+
+    /// The contact quantities at `(t, y)`; `frozen` evaluates the
+    /// irregularity by its direct sum with `dh = 0` (the static problem).
+    fn contact_point(
+        &self,
+        t: f64,
+        y: &[f64],
+        branch: Branch,
+        frozen: bool,
+    ) -> Result<ContactPoint, RhsError> {
+        let (element, local) = self.locate(t, branch)?;
+        let e = self.track.element();
+        let shape = e.deflection_shape(local);
+        let slope = e.deflection_shape_slope(local);
+        let dofs = self.track.element_dofs(element);
+        let (mut w_c, mut dw_c) = (0.0, 0.0);
+        for a in 0..4 {
+            if let Some(k) = dofs[a] {
+                w_c += shape[a] * y[k];
+                dw_c += shape[a] * y[self.n + k] + self.speed * slope[a] * y[k];
+            }
+        }
+        let xi = self.speed * t;
+        let (h, dh) = if frozen {
+            (self.irregularity.eval_reference(xi).0, 0.0)
+        } else {
+            let (h, dh) = self.irregularity.eval(xi);
+            (h, self.speed * dh)
+        };
+        let (mut zw, mut dzw) = (0.0, 0.0);
+        for (i, m) in self.vertical.iter().enumerate() {
+            zw += m.participation * y[self.wheel0 + 2 * i];
+            dzw += m.participation * y[self.wheel0 + 2 * i + 1];
+        }
+        let mut dphi = 0.0;
+        for (j, m) in self.torsional.iter().enumerate() {
+            dphi += m.participation * y[self.torsion0 + 2 * j + 1];
+        }
+        let delta = w_c - self.w_p + h - zw;
+        let rate = dw_c + dh - dzw;
+        let normal = self.contact.normal_force(delta, rate);
+        let eps = -self.radius * dphi / self.speed;
+        let creepage = self.eps0 + eps;
+        let creep = self.creep.force(creepage, normal.force);
+        let t_dyn = -creep.force + self.preload_force;
+        Ok(ContactPoint {
+            x_w: self.wheel_position(t),
+            xi,
+            shape,
+            slope,
+            dofs,
+            w_c,
+            dw_c,
+            h,
+            dh,
+            zw,
+            delta,
+            normal,
+            eps,
+            creepage,
+            creep,
+            t_dyn,
+        })
+    }
+
+    /// The demand of device `k` from its sensor: its sleeper's
+    /// displacement `z`, velocity `dz`, acceleration `a`, and its current `i`.
+    #[allow(clippy::too_many_arguments)]
+    fn demand(&self, k: usize, t: f64, x: f64, z: f64, dz: f64, a: f64, i: f64) -> CurrentDemand {
+        let d = &self.devices[k];
+        match &self.control_law {
+            Some(law) => {
+                let demand = law.demand(&ControlInput {
+                    time: t,
+                    position: x,
+                    track_displacement: z,
+                    track_velocity: dz,
+                    track_acceleration: a,
+                    current: i,
+                    device: d.device,
+                });
+                let clamped = demand.current.clamp(0.0, d.device.current_max);
+                if clamped != demand.current || !clamped.is_finite() {
+                    CurrentDemand {
+                        current: if clamped.is_finite() { clamped } else { 0.0 },
+                        ..CurrentDemand::default()
+                    }
+                } else {
+                    demand
+                }
+            }
+            None => d.device.demand(a, dz, self.current_demands[k]),
+        }
+    }
+
+    /// The right-hand side; also returns the contact point and fills
+    /// `forces` with each device's force when given.
+    fn evaluate(
+        &self,
+        t: f64,
+        y: &[f64],
+        dydt: &mut [f64],
+        branch: Branch,
+        mut extra: Option<&mut Vec<[f64; 3]>>,
+    ) -> Result<ContactPoint, RhsError> {
+        if y.len() != self.dim || dydt.len() != self.dim {
+            return Err(RhsError::Failed(format!(
+                "state of length {} (expected {})",
+                y.len(),
+                self.dim
+            )));
+        }
+        let p = self.contact_point(t, y, branch, false)?;
+        let n = self.n;
+        let (q, rest) = y.split_at(n);
+        let u = &rest[..n];
+        let (dq, drest) = dydt.split_at_mut(n);
+        dq.copy_from_slice(u);
+        let g = &mut drest[..n];
+        g.iter_mut().for_each(|v| *v = 0.0);
+        let pattern = self.track.pattern();
+        let starts = pattern.col_starts();
+        let rows = pattern.row_indices();
+        for c in 0..n {
+            let (qc, uc) = (q[c], u[c]);
+            for k in starts[c]..starts[c + 1] {
+                g[rows[k]] -= self.stiffness[k] * qc + self.damping[k] * uc;
+            }
+        }
+        for a in 0..4 {
+            if let Some(k) = p.dofs[a] {
+                g[k] -= p.normal.force * p.shape[a];
+            }
+        }
+        let mut forces = vec![0.0; self.devices.len()];
+        for (j, d) in self.devices.iter().enumerate() {
+            let (b, _) = d.device.damping(y[self.current0 + j]);
+            forces[j] = b * u[d.dof];
+            g[d.dof] -= forces[j];
+        }
+        match &self.cholesky {
+            Some(ch) => ch.solve(g),
+            None => g
+                .iter_mut()
+                .zip(&self.inverse_mass)
+                .for_each(|(v, m)| *v *= m),
+        }
+        // Wheelset and torsion as in the lumped plant.
+        let contact_force = p.normal.force - self.load;
+        for (i, m) in self.vertical.iter().enumerate() {
+            let k = self.wheel0 + 2 * i;
+            let (z, v) = (y[k], y[k + 1]);
+            dydt[k] = v;
+            dydt[k + 1] =
+                (m.participation * contact_force - m.damping * v - m.stiffness * z) / m.mass;
+        }
+        let torque = -self.radius * p.t_dyn;
+        for (j, m) in self.torsional.iter().enumerate() {
+            let k = self.torsion0 + 2 * j;
+            let (theta, omega) = (y[k], y[k + 1]);
+            dydt[k] = omega;
+            dydt[k + 1] =
+                (m.participation * torque - m.damping * omega - m.stiffness * theta) / m.mass;
+        }
+        let x = p.x_w;
+        for (j, d) in self.devices.iter().enumerate() {
+            let a = dydt[n + d.dof];
+            let i = y[self.current0 + j];
+            let demand = self.demand(j, t, x, y[d.dof], y[n + d.dof], a, i);
+            dydt[self.current0 + j] = (demand.current - i) / d.device.time_constant;
+            if let Some(e) = extra.as_deref_mut() {
+                e.push([forces[j], demand.current, a]);
+            }
+        }
+        Ok(p)
+    }
+
+    /// Emits every Jacobian entry `(row, column, value)` of the lumped
+    /// formulation at `(t, y)`; the set of positions depends only on the
+    /// element under the wheel (values may be zero).
+    fn jacobian_entries(
+        &self,
+        t: f64,
+        y: &[f64],
+        emit: &mut impl FnMut(usize, usize, f64),
+    ) -> Result<(), RhsError> {
+        let p = self.contact_point(t, y, Branch::Right, false)?;
+        let n = self.n;
+        let (qo, uo) = (0, n);
+        let inv = &self.inverse_mass;
+        for k in 0..n {
+            emit(qo + k, uo + k, 1.0);
+        }
+        let pattern = self.track.pattern();
+        let starts = pattern.col_starts();
+        let rows = pattern.row_indices();
+        for c in 0..n {
+            for k in starts[c]..starts[c + 1] {
+                let r = rows[k];
+                emit(uo + r, qo + c, -self.stiffness[k] * inv[r]);
+                emit(uo + r, uo + c, -self.damping[k] * inv[r]);
+            }
+        }
+        // dN/dy as (column, value) pairs.
+        let nd = p.normal.d_compression;
+        let nr = p.normal.d_rate;
+        let mut dn: Vec<(usize, f64)> = Vec::with_capacity(8 + 2 * self.vertical.len());
+        for b in 0..4 {
+            if let Some(c) = p.dofs[b] {
+                dn.push((qo + c, nd * p.shape[b] + nr * self.speed * p.slope[b]));
+                dn.push((uo + c, nr * p.shape[b]));
+            }
+        }
+        for (k, m) in self.vertical.iter().enumerate() {
+            dn.push((self.wheel0 + 2 * k, -m.participation * nd));
+            dn.push((self.wheel0 + 2 * k + 1, -m.participation * nr));
+        }
+        for a in 0..4 {
+            if let Some(r) = p.dofs[a] {
+                for &(c, v) in &dn {
+                    emit(uo + r, c, -p.shape[a] * inv[r] * v);
+                }
+            }
+        }
+        for (j, d) in self.devices.iter().enumerate() {
+            let i = y[self.current0 + j];
+            let (b, slope) = d.device.damping(i);
+            emit(uo + d.dof, uo + d.dof, -b * inv[d.dof]);
+            emit(
+                uo + d.dof,
+                self.current0 + j,
+                -slope * y[uo + d.dof] * inv[d.dof],
+            );
+        }
+        for (i, m) in self.vertical.iter().enumerate() {
+            let k = self.wheel0 + 2 * i;
+            emit(k, k + 1, 1.0);
+            emit(k + 1, k, -m.stiffness / m.mass);
+            emit(k + 1, k + 1, -m.damping / m.mass);
+            let c = m.participation / m.mass;
+            for &(col, v) in &dn {
+                emit(k + 1, col, c * v);
+            }
+        }
+        let fs = p.creep.d_creepage;
+        let fn_ = p.creep.d_normal;
+        for (j, m) in self.torsional.iter().enumerate() {
+            let k = self.torsion0 + 2 * j;
+            emit(k, k + 1, 1.0);
+            emit(k + 1, k, -m.stiffness / m.mass);
+            emit(k + 1, k + 1, -m.damping / m.mass);
+            let c = m.participation * self.radius / m.mass;
+            for (jl, ml) in self.torsional.iter().enumerate() {
+                emit(
+                    k + 1,
+                    self.torsion0 + 2 * jl + 1,
+                    -c * fs * self.radius * ml.participation / self.speed,
+                );
+            }
+            for &(col, v) in &dn {
+                emit(k + 1, col, c * fn_ * v);
+            }
+        }
+        // Device currents: (i_des(a_s, dz_s) - i) / tau, a_s the sleeper's
+        // acceleration (row uo + s of the Jacobian; K and C are symmetric,
+        // so that row's entries are column s's).
+        if !self.devices.is_empty() {
+            let mut dydt = vec![0.0; self.dim];
+            self.evaluate(t, y, &mut dydt, Branch::Right, None)?;
+            for (j, d) in self.devices.iter().enumerate() {
+                let s = d.dof;
+                let i = y[self.current0 + j];
+                let demand = self.demand(j, t, p.x_w, y[s], y[uo + s], dydt[uo + s], i);
+                let tau = d.device.time_constant;
+                let row = self.current0 + j;
+                let ga = demand.d_acceleration / tau;
+                for k in starts[s]..starts[s + 1] {
+                    let r = rows[k];
+                    emit(row, qo + r, -ga * self.stiffness[k] * inv[s]);
+                    emit(row, uo + r, -ga * self.damping[k] * inv[s]);
+                }
+                let (b, slope) = d.device.damping(i);
+                emit(row, uo + s, -ga * b * inv[s] + demand.d_velocity / tau);
+                emit(row, row, -ga * slope * y[uo + s] * inv[s] - 1.0 / tau);
+            }
+        }
+        Ok(())
+    }
+
+    /// The static equilibrium with the wheel at its start position (`t =
+    /// 0`): velocities zero, the track deflected by the normal force `N`
+    /// through one sparse LU solve of `K q = -N(s_0)` (scaled by `N`), the
+    /// wheelset's modes at their static compression, `N` the root of the
+    /// contact law (a scalar Newton iteration; exact in one step for the
+    /// linear law), the torsional modes under the static creep torque, the
+    /// devices at their steady demand. With a smooth rail at the reference
+    /// position it gives `N = P` and `w_c = w_P`. It is the static problem:
+    /// with the wheel moving, the contact damper also sees `v w'(x_w)`
+    /// (nonzero where the rail's slope is, e.g. the shear kink under the
+    /// load), a force `b_c v w'` that the static state does not balance
+    /// (~0.1 N for TRACK.md's track at 15 m/s).
+    ///
+    /// # Errors
+    /// [`ModelError::LinearSolve`] if `K` is singular.
+    pub fn equilibrium(&self) -> Result<Vec<f64>, ModelError> {
+        let x0 = self.placement.start;
+        let unit = self.unit_deflection(x0)?;
+        let w1 = self.track.deflection_at(&unit, x0).unwrap_or(0.0);
+        let h = self.irregularity.eval_reference(0.0).0;
+        let free = self
+            .vertical
+            .iter()
+            .position(|m| m.stiffness <= 0.0 && m.participation != 0.0);
+        let compliance: f64 = self
+            .vertical
+            .iter()
+            .filter(|m| m.stiffness > 0.0)
+            .map(|m| m.participation * m.participation / m.stiffness)
+            .sum();
+        let mut y = vec![0.0; self.dim];
+        let force = if let Some(i) = free {
+            // A free mode (no stiffness to the vehicle): the wheel settles
+            // where N = P, the compression of the static load.
+            let m = &self.vertical[i];
+            y[self.wheel0 + 2 * i] = (self.load * w1 - self.w_p + h) / m.participation;
+            self.load
+        } else {
+            let mut force = self.load;
+            for _ in 0..50 {
+                let delta = force * w1 - self.w_p + h - (force - self.load) * compliance;
+                let nf = self.contact.normal_force(delta, 0.0);
+                let r = nf.force - force;
+                let dr = nf.d_compression * (w1 - compliance) - 1.0;
+                let step = r / dr;
+                force = (force - step).max(0.0);
+                if step.abs() <= 1e-14 * self.load {
+                    break;
+                }
+            }
+            for (i, m) in self.vertical.iter().enumerate() {
+                if m.stiffness > 0.0 {
+                    y[self.wheel0 + 2 * i] = m.participation * (force - self.load) / m.stiffness;
+                }
+            }
+            force
+        };
+        for (k, v) in unit.iter().enumerate() {
+            y[k] = force * v;
+        }
+        let creep = self.creep.force(self.eps0, force);
+        let torque = -self.radius * (-creep.force + self.preload_force);
+        for (j, m) in self.torsional.iter().enumerate() {
+            if m.stiffness > 0.0 {
+                y[self.torsion0 + 2 * j] = m.participation * torque / m.stiffness;
+            }
+        }
+        for (j, d) in self.devices.iter().enumerate() {
+            let demand = self.demand(j, 0.0, x0, y[d.dof], 0.0, 0.0, 0.0);
+            y[self.current0 + j] = demand.current;
+        }
+        Ok(y)
+    }
+
+    /// The static deflection under a unit downward force at `x` \[m/N\]:
+    /// one sparse LU solve of `K q = -N(s)` plus one step of iterative
+    /// refinement (the LU's residual is ~1e-8 of the internal forces, the
+    /// shear and bending terms of the element differ by orders of
+    /// magnitude; after refinement it is at round-off, so the initial state
+    /// is at rest to ~1e-12).
+    fn unit_deflection(&self, x: f64) -> Result<Vec<f64>, ModelError> {
+        let mut lu = super::SparseLu::<f64>::analyse(self.track.pattern())?;
+        lu.factor(&self.stiffness)?;
+        let mut load = vec![0.0; self.n];
+        for (k, f) in self.track.point_load(x, -1.0)? {
+            load[k] += f;
+        }
+        let mut q = load.clone();
+        lu.solve_in_place(&mut q)?;
+        let mut kq = vec![0.0; self.n];
+        super::multiply(self.track.pattern(), &self.stiffness, &q, &mut kq);
+        let mut r: Vec<f64> = load.iter().zip(&kq).map(|(a, b)| a - b).collect();
+        lu.solve_in_place(&mut r)?;
+        q.iter_mut().zip(&r).for_each(|(a, b)| *a += b);
+        Ok(q)
+    }
+
+    /// All outputs at `(t, y)` into `out` (length [`output_names`](Self::output_names)).
+    ///
+    /// # Errors
+    /// [`ModelError::Length`] for slices of the wrong length;
+    /// the wheel off the rail as
+    /// [`ModelError::OutOfRange`] with key `x_w`.
+    pub fn outputs(&self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+        if y.len() != self.dim {
+            return Err(ModelError::Length {
+                what: "state",
+                expected: self.dim,
+                got: y.len(),
+            });
+        }
+        if out.len() != self.output_names.len() {
+            return Err(ModelError::Length {
+                what: "output buffer",
+                expected: self.output_names.len(),
+                got: out.len(),
+            });
+        }
+        let mut dydt = vec![0.0; self.dim];
+        let mut extra = Vec::with_capacity(self.devices.len());
+        let p = self
+            .evaluate(t, y, &mut dydt, Branch::Right, Some(&mut extra))
+            .map_err(|_| ModelError::OutOfRange {
+                key: "x_w".into(),
+                value: self.wheel_position(t),
+                valid: "a wheel position on the rail, in [0, n_bays d] m",
+            })?;
+        let d = self.dim;
+        out[..d].copy_from_slice(y);
+        let tc = -p.creep.force;
+        let head = [
+            p.t_dyn,
+            p.eps,
+            p.xi,
+            p.x_w,
+            p.h,
+            p.dh,
+            p.normal.force,
+            p.delta,
+            tc,
+            p.creepage,
+            -p.t_dyn * p.eps,
+            -tc * p.creepage,
+            p.w_c,
+            p.dw_c,
+            p.zw,
+            if p.normal.lost { 1.0 } else { 0.0 },
+        ];
+        out[d..d + head.len()].copy_from_slice(&head);
+        let nd = self.devices.len();
+        let base = d + head.len();
+        for (j, e) in extra.iter().enumerate() {
+            out[base + j] = e[0];
+            out[base + nd + j] = e[1];
+            out[base + 2 * nd + j] = e[2];
+        }
+        Ok(())
+    }
+
+    /// The element under the wheel at `t` \[s\] (the Jacobian pattern's key).
+    ///
+    /// # Errors
+    /// [`RhsError::Failed`] if the wheel is off the rail.
+    pub fn element_under_wheel(&self, t: f64) -> Result<usize, RhsError> {
+        self.locate(t, Branch::Right).map(|(e, _)| e)
+    }
+
+    fn pattern_for(&self, t: f64, y: &[f64]) -> Result<SparsityPattern, RhsError> {
+        let mut entries = Vec::new();
+        self.jacobian_entries(t, y, &mut |r, c, _| entries.push((r, c)))?;
+        SparsityPattern::from_entries(self.dim, &entries)
+            .map_err(|e| RhsError::Failed(format!("Jacobian pattern: {e}")))
+    }
+
+    /// The pattern of the Jacobian at `t`: the track's, the contact block
+    /// of the element under the wheel, wheelset and device rows/columns.
+    fn pattern_at(&self, t: f64) -> Result<SparsityPattern, RhsError> {
+        // Positions do not depend on the state; devices at zero current.
+        let y = vec![0.0; self.dim];
+        self.pattern_for(t, &y)
+    }
+}
+
+fn find(names: &[String], name: &str, kind: &'static str) -> Result<usize, ModelError> {
+    names
+        .iter()
+        .position(|n| n == name)
+        .ok_or_else(|| ModelError::UnknownName {
+            kind,
+            name: name.to_string(),
+            known: if names.len() > 40 {
+                format!("{}, ... ({} in all)", names[..40].join(", "), names.len())
+            } else {
+                names.join(", ")
+            },
+        })
+}
+
+impl OdeSystem for FlexiblePlant {
+    fn dim(&self) -> usize {
+        self.dim
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        self.evaluate(t, y, dydt, Branch::Right, None).map(|_| ())
+    }
+
+    fn rhs_left(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        self.evaluate(t, y, dydt, Branch::Left, None).map(|_| ())
+    }
+
+    fn has_jacobian(&self) -> bool {
+        self.mass_model == MassModel::Lumped
+    }
+
+    /// The dense Jacobian (lumped mass only), refused above
+    /// [`MAX_DENSE_JACOBIAN_STATES`] states: use the sparse path.
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) -> Result<(), RhsError> {
+        if self.mass_model != MassModel::Lumped {
+            return Err(RhsError::NoJacobian);
+        }
+        if self.dim > MAX_DENSE_JACOBIAN_STATES {
+            return Err(RhsError::Failed(format!(
+                "the flexible plant has {} states, above the {} of a dense Jacobian: \
+                 use an integrator with the sparse Jacobian (jacobian_pattern / sparse_jacobian)",
+                self.dim, MAX_DENSE_JACOBIAN_STATES
+            )));
+        }
+        let n = self.dim;
+        if jac.len() != n * n {
+            return Err(RhsError::Failed(format!(
+                "Jacobian buffer of length {} (expected {})",
+                jac.len(),
+                n * n
+            )));
+        }
+        jac.fill(0.0);
+        self.jacobian_entries(t, y, &mut |r, c, v| jac[r + c * n] += v)
+    }
+
+    fn jacobian_pattern_key(&self, t: f64) -> u64 {
+        self.element_under_wheel(t).map_or(u64::MAX, |e| e as u64)
+    }
+
+    fn jacobian_pattern(&self, t: f64) -> Option<SparsityPattern> {
+        if self.mass_model != MassModel::Lumped {
+            return None;
+        }
+        self.pattern_at(t).ok()
+    }
+
+    fn has_sparse_jacobian(&self) -> bool {
+        self.mass_model == MassModel::Lumped
+    }
+
+    fn sparse_jacobian(&self, t: f64, y: &[f64], values: &mut [f64]) -> Result<(), RhsError> {
+        if self.mass_model != MassModel::Lumped {
+            return Err(RhsError::NoJacobian);
+        }
+        let pattern = self.pattern_at(t)?;
+        if values.len() != pattern.nnz() {
+            return Err(RhsError::Failed(format!(
+                "sparse Jacobian values of length {} (the pattern at t = {t} s has {})",
+                values.len(),
+                pattern.nnz()
+            )));
+        }
+        values.fill(0.0);
+        let mut missing = None;
+        self.jacobian_entries(t, y, &mut |r, c, v| match pattern.position(r, c) {
+            Some(k) => values[k] += v,
+            None => missing = Some((r, c)),
+        })?;
+        match missing {
+            Some((r, c)) => Err(RhsError::Failed(format!(
+                "Jacobian entry ({r}, {c}) outside the pattern"
+            ))),
+            None => Ok(()),
+        }
+    }
+}
