@@ -7,10 +7,13 @@
 //! - [`spec`]: the scenario-file parameters (TRACK.md section 3) and their validation;
 //! - [`assembly`]: the DOF map, the sparse global `M`, `K`, `C`, the
 //!   frequency domain's complex dynamic stiffness, static point loads;
-//! - [`receptance`]: the point receptance `alpha(f) = w / F` (TRACK.md section 2).
+//! - [`receptance`]: the point receptance `alpha(f) = w / F` (TRACK.md section 2);
+//! - [`fe_plant`]: the full FE time-domain plant with the moving wheel
+//!   (an [`OdeSystem`](railwear_ode::OdeSystem) with a sparse Jacobian).
 
 pub mod assembly;
 pub mod element;
+pub mod fe_plant;
 pub mod receptance;
 pub mod sparse_lu;
 pub mod spec;
@@ -22,6 +25,7 @@ pub use assembly::{
     StaticDeflection, StaticSolver, multiply,
 };
 pub use element::{BeamElement, BeamSection, ElementMatrix};
+pub use fe_plant::{FlexiblePlant, MAX_DENSE_JACOBIAN_STATES, MassModel, WheelPlacement};
 pub use receptance::{Receptance, ReceptancePoint, ReceptanceSolver, frequency_grid, receptance};
 pub use sparse_lu::SparseLu;
 pub use spec::{
