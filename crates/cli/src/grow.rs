@@ -141,7 +141,7 @@ fn run_track(
                 r.run_in_residual
             )
             .map_err(io)?;
-            if r.update == updates || (every > 0 && r.update % every == 0) {
+            if r.update == updates || (every > 0 && r.update.is_multiple_of(every)) {
                 write_profile(&mut streams.profiles, r.update, r.passages, profile).map_err(io)?;
             }
             bar.inc(1);

@@ -201,10 +201,10 @@ mod tests {
         assert!((u.transfer_at_wavelength(0.025) - 0.6618).abs() < 5e-5);
         // First zeros: the sign changes across 9.839 mm (Hertz) and 12.00 mm
         // (uniform) within half a micrometre.
-        assert!(h.transfer_at_wavelength(0.009_8395) > 0.0);
-        assert!(h.transfer_at_wavelength(0.009_8385) < 0.0);
-        assert!(u.transfer_at_wavelength(0.012_0005) > 0.0);
-        assert!(u.transfer_at_wavelength(0.011_9995) < 0.0);
+        assert!(h.transfer_at_wavelength(0.009_839_5) > 0.0);
+        assert!(h.transfer_at_wavelength(0.009_838_5) < 0.0);
+        assert!(u.transfer_at_wavelength(0.012_000_5) > 0.0);
+        assert!(u.transfer_at_wavelength(0.011_999_5) < 0.0);
     }
 
     /// Applied to a sampled harmonic, the filter scales it by its transfer

@@ -208,15 +208,15 @@ impl PassageRunner for LumpedRunner {
                 return Ok(());
             }
             index += 1;
-            if record.creep_force.is_empty() {
-                if let Some(p) = &probe_state {
-                    record.run_in_residual = y
-                        .iter()
-                        .zip(p)
-                        .zip(&scales)
-                        .map(|((a, b), s)| (a - b).abs() / s)
-                        .fold(0.0, f64::max);
-                }
+            if record.creep_force.is_empty()
+                && let Some(p) = &probe_state
+            {
+                record.run_in_residual = y
+                    .iter()
+                    .zip(p)
+                    .zip(&scales)
+                    .map(|((a, b), s)| (a - b).abs() / s)
+                    .fold(0.0, f64::max);
             }
             plant.outputs(t, y, &mut out)?;
             let (tc, s, nf) = (out[ix_tc], out[ix_s], out[ix_n]);

@@ -149,13 +149,13 @@ impl GrowthStudy {
                     valid: "probe updates in [1, 50]",
                 });
             }
-            if let Some([lo, hi]) = sa.gain_bounds {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    return Err(GrowthError::Invalid {
-                        key: "semi_active.gain_bounds".into(),
-                        reason: format!("[{lo}, {hi}]: needs finite lower < upper (kg)"),
-                    });
-                }
+            if let Some([lo, hi]) = sa.gain_bounds
+                && !(lo.is_finite() && hi.is_finite() && lo < hi)
+            {
+                return Err(GrowthError::Invalid {
+                    key: "semi_active.gain_bounds".into(),
+                    reason: format!("[{lo}, {hi}]: needs finite lower < upper (kg)"),
+                });
             }
             railwear_model::Device::new(&self.device()?, "semi_active.device")?;
         }

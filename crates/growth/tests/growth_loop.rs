@@ -1,6 +1,12 @@
 //! The growth loop against GROWTH.md section 3's references: mass
 //! bookkeeping, a smooth rail staying smooth, a small harmonic against the
 //! linear model, convergence, and determinism across thread counts.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::needless_range_loop
+)]
 
 mod common;
 

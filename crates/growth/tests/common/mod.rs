@@ -1,4 +1,10 @@
 //! Small studies shared by the growth tests.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::needless_range_loop
+)]
 #![allow(dead_code)]
 
 use railwear_growth::{GrowthSpec, InitialProfile, TrafficEntry};
