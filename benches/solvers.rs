@@ -5,6 +5,7 @@
 //! | group | what it times |
 //! |---|---|
 //! | `torsional_standin` | each method on [`TorsionalCreep`] at 15 m/s over 0.1 s, at settings for the same error |
+//! | `cvode_linear_solvers` | CVODE's dense, band, KLU and GMRES linear solvers on the 1-D Brusselator (200 and 2 000 states) at rtol 1e-6, error beside the time |
 //! | `paper_e4` | one full E4 simulation (`paper-e4`, 0.5 s, 7.5 m, outputs every mm) per method, and diffsol's BDF, at settings for the same error of the window max of abs(w) |
 //!
 //! Before the timing loop of each benchmark, the run's error against the
@@ -14,6 +15,7 @@
 //! ```text
 //! cargo bench --bench solvers -- torsional_standin
 //! cargo bench --bench solvers -- paper_e4
+//! cargo bench --bench solvers -- cvode_linear_solvers
 //! ```
 // Benchmark code: a run that fails is a failed benchmark.
 #![allow(clippy::expect_used)]
@@ -28,6 +30,8 @@ use railwear_validation::TorsionalCreep;
 
 mod common;
 // Not a file of benches/ itself: cargo would take it for a bench target.
+#[path = "groups/cvode_linear_solvers.rs"]
+mod cvode_linear_solvers;
 #[path = "groups/paper_e4.rs"]
 mod paper_e4;
 
@@ -230,6 +234,6 @@ fn torsional_standin(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = common::criterion_config();
-    targets = torsional_standin, paper_e4::paper_e4
+    targets = torsional_standin, paper_e4::paper_e4, cvode_linear_solvers::cvode_linear_solvers
 }
 criterion_main!(benches);
