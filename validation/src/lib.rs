@@ -8,15 +8,21 @@
 //! | [`LinearSystem`] | stiff and oscillatory spectra (property tests) | matrix exponential |
 //! | [`PiecewiseForcing`] | stop times at discontinuities | matrix exponential per piece |
 //! | [`Rober`], [`VanDerPol`] | stiff integrators | Test Set for IVP Solvers (Mazzia, Magherini, Bari) |
+//! | [`Empty`], [`FailsAfter`] | refused or failing systems (integrator conformance) | typed errors |
 //! | [`TorsionalCreep`] | the benchmark stand-in for the plant's 300 Hz torsion | none (cross-checked) |
 
+mod faulty;
+pub mod fixtures;
 mod linear;
+mod measure;
 mod oscillator;
 mod piecewise;
 mod stiff;
 mod torsion;
 
+pub use faulty::{Empty, FailsAfter, Failure};
 pub use linear::{LinearSystem, LinearSystemError, TwoDofLinear};
+pub use measure::{amplitudes, relative_error, slope};
 pub use oscillator::ForcedOscillator;
 pub use piecewise::PiecewiseForcing;
 pub use stiff::{Rober, VanDerPol};

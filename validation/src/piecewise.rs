@@ -35,6 +35,34 @@ impl PiecewiseForcing {
         })
     }
 
+    /// The [`TwoDofLinear`](crate::TwoDofLinear) matrix with
+    /// piecewise-constant accelerations \[m/s^2\] on both masses, jumping at
+    /// the irregular breaks [`Self::IRREGULAR_BREAKS`] (no fixed step grid
+    /// lands on them by itself), and its initial state. Jumps of 30-140
+    /// m/s^2 against a response of about 1 m/s make a wrong branch at a
+    /// break an error of about `h * 1e2 / 6`, far above a method's own error.
+    #[must_use]
+    pub fn irregular_two_dof() -> (Self, Vec<f64>) {
+        let s = crate::TwoDofLinear::default();
+        let forcing = vec![
+            vec![0.0, 0.0, 0.0, 0.0],
+            vec![0.0, 0.0, 50.0, -30.0],
+            vec![0.0, 0.0, -20.0, 80.0],
+            vec![0.0, 0.0, 120.0, -60.0],
+            vec![0.0, 0.0, 10.0, 0.0],
+            vec![0.0, 0.0, -60.0, -40.0],
+        ];
+        let problem = Self {
+            system: s.linear().clone(),
+            breaks: Self::IRREGULAR_BREAKS.to_vec(),
+            forcing,
+        };
+        (problem, s.y0.to_vec())
+    }
+
+    /// Breaks of [`Self::irregular_two_dof`] \[s\].
+    pub const IRREGULAR_BREAKS: [f64; 5] = [0.00317, 0.00731, 0.0089, 0.01129, 0.01577];
+
     /// The times where the forcing jumps \[s\].
     #[must_use]
     pub fn breaks(&self) -> &[f64] {

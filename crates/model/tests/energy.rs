@@ -6,7 +6,7 @@
 
 use railwear_dopri5::Dopri5;
 use railwear_model::{ControllerSpec, DeviceSpec, ModelSpec, Plant, presets};
-use railwear_ode::{Integrator, OdeSystem, Options, RhsError};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError};
 
 /// The plant with one more state: the integral of the net power
 /// `irregularity + stiffness variation + creep - dissipation`.

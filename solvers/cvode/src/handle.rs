@@ -295,10 +295,11 @@ impl Handle {
     /// are reset, every setting is kept.
     ///
     /// # Errors
-    /// [`OdeError::Sundials`].
+    /// [`OdeError::DimensionChanged`] if `y0` does not have the handle's
+    /// dimension, [`OdeError::Sundials`].
     pub(crate) fn reinit(&mut self, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         if y0.len() != self.n {
-            return Err(OdeError::StateLength {
+            return Err(OdeError::DimensionChanged {
                 expected: self.n,
                 got: y0.len(),
             });
@@ -383,12 +384,7 @@ impl Handle {
     /// # Errors
     /// [`OdeError::Sundials`] when `t` lies outside CVODE's last step.
     pub(crate) fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
-        if out.len() != self.n {
-            return Err(OdeError::StateLength {
-                expected: self.n,
-                got: out.len(),
-            });
-        }
+        railwear_ode::check_buffer(true, self.n, out.len())?;
         // SAFETY: memory is valid; `dense` is our vector of length n; CVODE
         // only reads its own history here and writes `dense`.
         unsafe {

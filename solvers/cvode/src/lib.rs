@@ -82,8 +82,8 @@ mod handle;
 mod settings;
 
 use railwear_ode::{
-    Branch, Integrator, Landing, OdeError, OdeSystem, Options, Statistics, Step, StopTimes,
-    check_initial_condition,
+    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, Statistics, Step,
+    StopTimes, check_buffer, check_initial_condition, check_ready,
 };
 use sundials_sys::{
     CV_CONV_FAILURE, CV_FIRST_RHSFUNC_ERR, CV_LSETUP_FAIL, CV_ONE_STEP, CV_REPTD_RHSFUNC_ERR,
@@ -181,101 +181,6 @@ impl Cvode {
     #[must_use]
     pub fn settings(&self) -> &CvodeSettings {
         &self.settings
-    }
-
-    /// The method's short name, `"cvode"` ([`Integrator::name`]).
-    #[must_use]
-    pub fn name(&self) -> &'static str {
-        "cvode"
-    }
-
-    /// Always `true`: CVODE's interpolating polynomial is accurate to the
-    /// method's order ([`Integrator::has_dense_output`]).
-    #[must_use]
-    pub fn has_dense_output(&self) -> bool {
-        true
-    }
-
-    /// The configuration ([`Integrator::options`], callable without naming
-    /// the system type).
-    #[must_use]
-    pub fn options(&self) -> &Options {
-        &self.options
-    }
-
-    /// Replaces the stop times ([`Integrator::set_stop_times`], callable
-    /// without naming the system type): finite, strictly increasing; those at
-    /// or before the current time are ignored.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    pub fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// The current time, in seconds ([`Integrator::time`], callable without naming
-    /// the system type).
-    #[must_use]
-    pub fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// The current state ([`Integrator::state`], callable without naming the
-    /// system type).
-    #[must_use]
-    pub fn state(&self) -> &[f64] {
-        &self.y
-    }
-
-    /// Writes `y(t)` for a `t` inside the last step into `y`
-    /// ([`Integrator::interpolate`], callable without naming the system
-    /// type), from CVODE's interpolating polynomial (`CVodeGetDky`).
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`] for a `y` of
-    /// the wrong length, [`OdeError::InterpolationOutOfRange`] outside the
-    /// last step.
-    pub fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let (Some(h), true) = (self.handle.as_ref(), self.initialised) else {
-            return Err(OdeError::NotInitialised);
-        };
-        if y.len() != self.y.len() {
-            return Err(OdeError::StateLength {
-                expected: self.y.len(),
-                got: y.len(),
-            });
-        }
-        let (t_lo, t_hi) = self.last_step;
-        if !(t_lo <= t && t <= t_hi) {
-            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
-        }
-        if t == self.t {
-            y.copy_from_slice(&self.y);
-            return Ok(());
-        }
-        h.interpolate(t, y)
-    }
-
-    /// The work done since the last init ([`Integrator::statistics`],
-    /// callable without naming the system type).
-    #[must_use]
-    pub fn statistics(&self) -> Statistics {
-        let mut c = self.finished;
-        if let (true, Some(h)) = (self.counters_live, self.handle.as_ref()) {
-            c.add(&h.counters());
-        }
-        let mut s = Statistics::default();
-        s.steps = c.steps;
-        s.rejected_steps = c.error_test_failures + c.convergence_failures;
-        s.rhs_evaluations = c.rhs_evaluations + self.extra_rhs_evaluations;
-        s.jacobian_rhs_evaluations = c.jacobian_rhs_evaluations;
-        s.jacobian_evaluations = c.jacobian_evaluations;
-        s.lu_factorisations = c.setups;
-        s.newton_iterations = c.newton_iterations;
-        s.newton_failures = c.convergence_failures;
-        s.restarts = self.restarts;
-        s
     }
 
     /// The last message CVODE reported (an error or a warning, as
@@ -380,15 +285,89 @@ impl Cvode {
     }
 }
 
-impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
+impl IntegratorCore for Cvode {
+    /// The method's short name, `"cvode"` ([`IntegratorCore::name`]).
     fn name(&self) -> &'static str {
-        Cvode::name(self)
+        "cvode"
     }
 
+    /// Always `true`: CVODE's interpolating polynomial is accurate to the
+    /// method's order ([`IntegratorCore::has_dense_output`]).
+    fn has_dense_output(&self) -> bool {
+        true
+    }
+
+    /// The configuration ([`IntegratorCore::options`]).
     fn options(&self) -> &Options {
         &self.options
     }
 
+    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite, strictly increasing; those at
+    /// or before the current time are ignored.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.stop_times = StopTimes::new(times)?;
+        Ok(())
+    }
+
+    /// The current time, in seconds ([`IntegratorCore::time`]).
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The current state ([`IntegratorCore::state`], callable without naming the
+    /// system type).
+    fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Writes `y(t)` for a `t` inside the last step into `y`
+    /// ([`IntegratorCore::interpolate`]), from CVODE's interpolating polynomial (`CVodeGetDky`).
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] for a `y` of
+    /// the wrong length, [`OdeError::InterpolationOutOfRange`] outside the
+    /// last step.
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        let (Some(h), true) = (self.handle.as_ref(), self.initialised) else {
+            return Err(OdeError::NotInitialised);
+        };
+        check_buffer(true, self.y.len(), y.len())?;
+        let (t_lo, t_hi) = self.last_step;
+        if !(t_lo <= t && t <= t_hi) {
+            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
+        }
+        if t == self.t {
+            y.copy_from_slice(&self.y);
+            return Ok(());
+        }
+        h.interpolate(t, y)
+    }
+
+    /// The work done since the last init ([`IntegratorCore::statistics`],
+    /// callable without naming the system type).
+    fn statistics(&self) -> Statistics {
+        let mut c = self.finished;
+        if let (true, Some(h)) = (self.counters_live, self.handle.as_ref()) {
+            c.add(&h.counters());
+        }
+        let mut s = Statistics::default();
+        s.steps = c.steps;
+        s.rejected_steps = c.error_test_failures + c.convergence_failures;
+        s.rhs_evaluations = c.rhs_evaluations + self.extra_rhs_evaluations;
+        s.jacobian_rhs_evaluations = c.jacobian_rhs_evaluations;
+        s.jacobian_evaluations = c.jacobian_evaluations;
+        s.lu_factorisations = c.setups;
+        s.newton_iterations = c.newton_iterations;
+        s.newton_failures = c.convergence_failures;
+        s.restarts = self.restarts;
+        s
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.initialised = false;
         check_initial_condition(system, &self.options, t0, y0)?;
@@ -419,24 +398,13 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
         Ok(())
     }
 
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        Cvode::set_stop_times(self, times)
-    }
-
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
         let t = self.t;
-        if !self.initialised {
-            return Err(OdeError::NotInitialised);
-        }
+        check_ready(self.initialised, self.y.len(), system)?;
+        // CVODE's stop time must be finite (the budget is checked per CVODE
+        // step, in `one_cvode_step`).
         if t_limit.is_nan() || t_limit < t || !t_limit.is_finite() {
             return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
-        }
-        let n = self.y.len();
-        if system.dim() != n {
-            return Err(OdeError::StateLength {
-                expected: system.dim(),
-                got: n,
-            });
         }
         if t_limit == t {
             return Ok(Step {
@@ -489,39 +457,11 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
         })
     }
 
-    fn time(&self) -> f64 {
-        Cvode::time(self)
-    }
-
-    fn state(&self) -> &[f64] {
-        Cvode::state(self)
-    }
-
-    fn has_dense_output(&self) -> bool {
-        Cvode::has_dense_output(self)
-    }
-
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        Cvode::interpolate(self, t, y)
-    }
-
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        if !self.initialised {
-            return Err(OdeError::NotInitialised);
-        }
-        if system.dim() != self.y.len() {
-            return Err(OdeError::StateLength {
-                expected: system.dim(),
-                got: self.y.len(),
-            });
-        }
+        check_ready(self.initialised, self.y.len(), system)?;
         self.check_rhs(system)?;
         self.reinit_pending = true;
         self.restarts += 1;
         Ok(())
-    }
-
-    fn statistics(&self) -> Statistics {
-        Cvode::statistics(self)
     }
 }

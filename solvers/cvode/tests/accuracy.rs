@@ -6,7 +6,7 @@
 //! (SUNDIALS 6.4.1, x86-64).
 
 use railwear_cvode::Cvode;
-use railwear_ode::{AbsTol, Integrator, Options};
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, Options};
 use railwear_validation::{ForcedOscillator, Rober, TwoDofLinear, VanDerPol, scaled_max_error};
 
 /// Relative errors per component against a reference.

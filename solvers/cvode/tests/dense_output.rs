@@ -1,7 +1,7 @@
 //! Dense output: CVODE's interpolating polynomial inside the last step.
 
 use railwear_cvode::Cvode;
-use railwear_ode::{Integrator, Landing, OdeError, Options, solve_at};
+use railwear_ode::{Integrator, IntegratorCore, Landing, OdeError, Options, solve_at};
 use railwear_validation::{ForcedOscillator, scaled_max_error};
 
 const RTOL: f64 = 1e-9;
@@ -91,7 +91,7 @@ fn interpolation_outside_the_last_step_is_an_error() {
     let mut short = [0.0; 1];
     assert!(matches!(
         cvode.interpolate(step2.t_end, &mut short),
-        Err(OdeError::StateLength {
+        Err(OdeError::BufferLength {
             expected: 2,
             got: 1
         })

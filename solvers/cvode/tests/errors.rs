@@ -1,10 +1,13 @@
-//! Bad input and failing systems give typed errors, never a panic or an abort.
+//! Failures specific to this method. The contract every integrator shares
+//! (bad inputs, the error variants, stop times, the step budget, restarts)
+//! is checked once over every `Method` in the workspace's
+//! `tests/conformance.rs`.
 
 use std::cell::Cell;
 
 use railwear_cvode::{Cvode, CvodeSettings};
-use railwear_ode::{AbsTol, Integrator, OdeError, OdeSystem, Options, RhsError};
-use railwear_validation::{ForcedOscillator, Rober, VanDerPol};
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeError, OdeSystem, Options, RhsError};
+use railwear_validation::{ForcedOscillator, VanDerPol};
 
 /// y' = -y, failing (in the way `mode` says) for t > `from`.
 struct Faulty {
@@ -68,44 +71,6 @@ fn fail(mode: Mode, from: f64) -> (OdeError, Cvode) {
 }
 
 #[test]
-fn zero_dimension() {
-    struct Empty;
-    impl OdeSystem for Empty {
-        fn dim(&self) -> usize {
-            0
-        }
-        fn rhs(&self, _: f64, _: &[f64], _: &mut [f64]) -> Result<(), RhsError> {
-            Ok(())
-        }
-    }
-    let mut cvode = Cvode::default();
-    assert_eq!(cvode.init(&Empty, 0.0, &[]), Err(OdeError::ZeroDimension));
-}
-
-#[test]
-fn bad_initial_conditions() {
-    let o = ForcedOscillator::default();
-    let mut cvode = Cvode::default();
-    assert_eq!(
-        cvode.init(&o, 0.0, &[1.0]),
-        Err(OdeError::StateLength {
-            expected: 2,
-            got: 1
-        })
-    );
-    assert!(matches!(
-        cvode.init(&o, 0.0, &[1.0, f64::NAN]),
-        Err(OdeError::NonFiniteState { index: 1, value }) if value.is_nan()
-    ));
-    assert!(matches!(
-        cvode.init(&o, f64::INFINITY, &[1.0, 0.0]),
-        Err(OdeError::NonFiniteTime { .. })
-    ));
-    // A failed init leaves the integrator uninitialised.
-    assert_eq!(cvode.step(&o, 1.0), Err(OdeError::NotInitialised));
-}
-
-#[test]
 fn bad_tolerances_and_settings() {
     let o = ForcedOscillator::default();
     let cases = [
@@ -142,68 +107,6 @@ fn bad_tolerances_and_settings() {
     assert!(matches!(
         cvode.init(&o, 0.0, &o.y0),
         Err(OdeError::InvalidOption { name: "max_order", value, .. }) if value == 6.0
-    ));
-}
-
-#[test]
-fn end_before_start_and_bad_stop_times() {
-    let o = ForcedOscillator::default();
-    let mut cvode = Cvode::default();
-    cvode.init(&o, 1.0, &o.y0).unwrap();
-    assert_eq!(
-        cvode.step(&o, 0.5),
-        Err(OdeError::EndBeforeStart { t: 1.0, t_end: 0.5 })
-    );
-    assert!(matches!(
-        cvode.step(&o, f64::NAN),
-        Err(OdeError::EndBeforeStart { t: 1.0, .. })
-    ));
-    assert!(matches!(
-        cvode.advance_to(&o, f64::INFINITY),
-        Err(OdeError::EndBeforeStart { t: 1.0, .. })
-    ));
-    assert_eq!(
-        cvode.set_stop_times(&[0.1, 0.3, 0.2]),
-        Err(OdeError::StopTimesNotIncreasing {
-            index: 2,
-            value: 0.2
-        })
-    );
-    // A step to the current time does nothing.
-    let step = cvode.step(&o, 1.0).unwrap();
-    assert_eq!((step.t_start, step.t_end), (1.0, 1.0));
-    assert_eq!(cvode.statistics().steps, 0);
-}
-
-/// A system of another dimension than the one initialised is refused.
-#[test]
-fn system_of_another_dimension() {
-    let o = ForcedOscillator::default();
-    let mut cvode = Cvode::default();
-    cvode.init(&o, 0.0, &o.y0).unwrap();
-    assert_eq!(
-        cvode.step(&Rober, 1.0),
-        Err(OdeError::StateLength {
-            expected: 3,
-            got: 2
-        })
-    );
-}
-
-/// A right-hand side that fails at t0 is reported by init.
-#[test]
-fn failure_at_the_initial_point() {
-    let system = Faulty {
-        from: -1.0,
-        mode: Mode::Error,
-    };
-    let mut cvode = Cvode::default();
-    assert!(matches!(
-        cvode.init(&system, 0.0, &[1.0]),
-        Err(OdeError::RhsFailed {
-            t: 0.0,
-            source: RhsError::Failed(_)
-        })
     ));
 }
 
@@ -345,28 +248,6 @@ fn transient_rhs_failures_are_retried() {
     println!("{stats:?}, error {:e}", (cvode.state()[0] - exact) / exact);
     assert!((cvode.state()[0] - exact).abs() < 1e-6 * exact);
     assert!(stats.newton_failures > 0, "failures were retried");
-}
-
-/// The step budget counts accepted and rejected steps since init and names
-/// the time reached.
-#[test]
-fn step_budget_exceeded() {
-    let options = Options::default()
-        .with_rtol(1e-8)
-        .with_atol(AbsTol::PerComponent(vec![1e-16, 1e-22, 1e-16]))
-        .with_max_steps(100);
-    let mut cvode = Cvode::new(options);
-    cvode.init(&Rober, 0.0, &Rober::Y0).unwrap();
-    match cvode.advance_to(&Rober, Rober::T_END) {
-        Err(OdeError::StepBudgetExceeded { t, max_steps: 100 }) => {
-            assert_eq!(t, cvode.time());
-            assert!(t > 0.0 && t < Rober::T_END);
-        }
-        other => panic!("{other:?}"),
-    }
-    let stats = cvode.statistics();
-    assert!(stats.steps + stats.rejected_steps >= 100);
-    assert!(stats.steps < 100);
 }
 
 /// A minimum step CVODE cannot honour ends in a CVODE error with the

@@ -1,7 +1,7 @@
 //! Creating, re-initialising and dropping CVODE many times.
 
 use railwear_cvode::Cvode;
-use railwear_ode::{Integrator, Options};
+use railwear_ode::{Integrator, IntegratorCore, Options};
 use railwear_validation::{ForcedOscillator, Rober};
 
 /// Resident set size of this process [bytes], from /proc (Linux).

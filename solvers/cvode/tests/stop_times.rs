@@ -4,7 +4,7 @@ use std::cell::Cell;
 
 use nalgebra::DMatrix;
 use railwear_cvode::Cvode;
-use railwear_ode::{Integrator, Landing, OdeSystem, Options, RhsError};
+use railwear_ode::{Integrator, IntegratorCore, Landing, OdeSystem, Options, RhsError};
 use railwear_validation::{ForcedOscillator, LinearSystem, PiecewiseForcing, scaled_max_error};
 
 const BREAKS: [f64; 3] = [0.1, 0.25, 0.7];

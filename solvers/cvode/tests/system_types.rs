@@ -1,7 +1,7 @@
 //! One integrator used with several system types.
 
 use railwear_cvode::Cvode;
-use railwear_ode::{Integrator, OdeSystem, Options};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 use railwear_validation::{ForcedOscillator, TwoDofLinear, VanDerPol};
 
 /// One `Cvode` is an `Integrator<S>` for every `S`: initialised with one

@@ -10,7 +10,7 @@
 
 use nalgebra::DMatrix;
 use railwear_cvode::Cvode;
-use railwear_ode::{AbsTol, Integrator, OdeSystem, Options, RhsError, Statistics};
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, RhsError, Statistics};
 use railwear_validation::{LinearSystem, PiecewiseForcing, Rober, VanDerPol};
 
 /// The counters this crate compares.

@@ -54,7 +54,7 @@
 //! control).
 //!
 //! # Dense output
-//! [`Integrator::interpolate`] evaluates the 4th-order continuous extension
+//! [`IntegratorCore::interpolate`] evaluates the 4th-order continuous extension
 //! of DOPRI5 (Hairer, Norsett & Wanner II.6) over the last step, from the
 //! stages kept from that step; evaluating it costs no right-hand side calls.
 //!
@@ -76,7 +76,7 @@
 //!
 //! # Example
 //! ```
-//! use railwear_ode::{Integrator, OdeSystem, Options, RhsError};
+//! use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError};
 //! use railwear_dopri5::Dopri5;
 //!
 //! /// Exponential decay dy/dt = -y.
@@ -107,8 +107,9 @@
 mod tableau;
 
 use railwear_ode::{
-    AbsTol, Branch, Integrator, Landing, OdeError, OdeSystem, Options, RhsError, Statistics, Step,
-    StopTimes, check_initial_condition, clamp_step, eval_rhs, step_size,
+    AbsTol, Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
+    Statistics, Step, StopTimes, begin_step, check_buffer, check_initial_condition, check_ready,
+    clamp_step, eval_rhs, interpolation_end, step_size,
 };
 
 use tableau::{
@@ -296,128 +297,6 @@ impl Dopri5 {
     #[must_use]
     pub fn step_size_guess(&self) -> Option<f64> {
         self.h_guess
-    }
-
-    /// The method's short name, `"dopri5"` ([`Integrator::name`]).
-    #[must_use]
-    pub fn name(&self) -> &'static str {
-        "dopri5"
-    }
-
-    /// The configuration this integrator was built with
-    /// ([`Integrator::options`]).
-    #[must_use]
-    pub fn options(&self) -> &Options {
-        &self.options
-    }
-
-    /// The current time \[s\] ([`Integrator::time`]). The inherent methods
-    /// repeat the trait's system-independent ones so that calls on a
-    /// concrete integrator need no type annotation.
-    #[must_use]
-    pub fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// The current state ([`Integrator::state`]).
-    #[must_use]
-    pub fn state(&self) -> &[f64] {
-        &self.y
-    }
-
-    /// Replaces the stop times ([`Integrator::set_stop_times`]): finite,
-    /// strictly increasing; those at or before the current time are ignored.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    pub fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// Whether [`interpolate`](Self::interpolate) is the method's own dense
-    /// output ([`Integrator::has_dense_output`]): `true`.
-    #[must_use]
-    pub fn has_dense_output(&self) -> bool {
-        true
-    }
-
-    /// The work done since `init` ([`Integrator::statistics`]).
-    #[must_use]
-    pub fn statistics(&self) -> Statistics {
-        self.stats
-    }
-
-    /// The 4th-order continuous extension over the last step. At the ends
-    /// of the step it returns the stored states bitwise.
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`] if `y` does
-    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
-    pub fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        if !self.initialised {
-            return Err(OdeError::NotInitialised);
-        }
-        let n = self.y.len();
-        if y.len() != n {
-            return Err(OdeError::StateLength {
-                expected: n,
-                got: y.len(),
-            });
-        }
-        let (t_lo, t_hi) = (self.t_prev, self.t);
-        if !(t >= t_lo && t <= t_hi) {
-            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
-        }
-        if t == t_hi {
-            y.copy_from_slice(&self.y);
-            return Ok(());
-        }
-        if t == t_lo {
-            y.copy_from_slice(&self.y_prev);
-            return Ok(());
-        }
-        let h = self.h_last;
-        let s = (t - t_lo) / h;
-        let s1 = 1.0 - s;
-        let k7 = if self.k7_in_f {
-            &self.f
-        } else {
-            &self.dense_k7
-        };
-        let (y0, y1, k1, k3, k4, k5, k6, k7) = (
-            &self.y_prev[..n],
-            &self.y[..n],
-            &self.dense_k1[..n],
-            &self.dense_k3[..n],
-            &self.dense_k4[..n],
-            &self.dense_k5[..n],
-            &self.dense_k6[..n],
-            &k7[..n],
-        );
-        let (d1, d3, d4, d5, d6, d7) = (h * D1, h * D3, h * D4, h * D5, h * D6, h * D7);
-        for (i, o) in y.iter_mut().enumerate() {
-            let dy = y1[i] - y0[i];
-            let r3 = h * k1[i] - dy;
-            let r4 = dy - h * k7[i] - r3;
-            let r5 = d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] + d7 * k7[i];
-            *o = y0[i] + s * (dy + s1 * (r3 + s * (r4 + s1 * r5)));
-        }
-        Ok(())
-    }
-
-    /// Fails unless initialised for a system of `system`'s dimension.
-    fn check_ready<S: OdeSystem + ?Sized>(&self, system: &S) -> Result<(), OdeError> {
-        if !self.initialised {
-            return Err(OdeError::NotInitialised);
-        }
-        if system.dim() != self.y.len() {
-            return Err(OdeError::StateLength {
-                expected: self.y.len(),
-                got: system.dim(),
-            });
-        }
-        Ok(())
     }
 
     /// Evaluates `f` at the current state on the right branch and forgets
@@ -620,15 +499,93 @@ impl Dopri5 {
     }
 }
 
-impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
+impl IntegratorCore for Dopri5 {
+    /// The method's short name, `"dopri5"` ([`IntegratorCore::name`]).
     fn name(&self) -> &'static str {
-        Dopri5::name(self)
+        "dopri5"
     }
 
+    /// The configuration this integrator was built with
+    /// ([`IntegratorCore::options`]).
     fn options(&self) -> &Options {
-        Dopri5::options(self)
+        &self.options
     }
 
+    /// The current time \[s\] ([`IntegratorCore::time`]).
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The current state ([`IntegratorCore::state`]).
+    fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
+    /// strictly increasing; those at or before the current time are ignored.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.stop_times = StopTimes::new(times)?;
+        Ok(())
+    }
+
+    /// Whether [`interpolate`](Self::interpolate) is the method's own dense
+    /// output ([`IntegratorCore::has_dense_output`]): `true`.
+    fn has_dense_output(&self) -> bool {
+        true
+    }
+
+    /// The work done since `init` ([`IntegratorCore::statistics`]).
+    fn statistics(&self) -> Statistics {
+        self.stats
+    }
+
+    /// The 4th-order continuous extension over the last step. At the ends
+    /// of the step it returns the stored states bitwise.
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
+    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        let n = self.y.len();
+        check_buffer(self.initialised, n, y.len())?;
+        let (t_lo, t_hi) = (self.t_prev, self.t);
+        if interpolation_end(t, (t_lo, &self.y_prev), (t_hi, &self.y), y)? {
+            return Ok(());
+        }
+        let h = self.h_last;
+        let s = (t - t_lo) / h;
+        let s1 = 1.0 - s;
+        let k7 = if self.k7_in_f {
+            &self.f
+        } else {
+            &self.dense_k7
+        };
+        let (y0, y1, k1, k3, k4, k5, k6, k7) = (
+            &self.y_prev[..n],
+            &self.y[..n],
+            &self.dense_k1[..n],
+            &self.dense_k3[..n],
+            &self.dense_k4[..n],
+            &self.dense_k5[..n],
+            &self.dense_k6[..n],
+            &k7[..n],
+        );
+        let (d1, d3, d4, d5, d6, d7) = (h * D1, h * D3, h * D4, h * D5, h * D6, h * D7);
+        for (i, o) in y.iter_mut().enumerate() {
+            let dy = y1[i] - y0[i];
+            let r3 = h * k1[i] - dy;
+            let r4 = dy - h * k7[i] - r3;
+            let r5 = d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] + d7 * k7[i];
+            *o = y0[i] + s * (dy + s1 * (r3 + s * (r4 + s1 * r5)));
+        }
+        Ok(())
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.initialised = false;
         check_initial_condition(system, &self.options, t0, y0)?;
@@ -668,38 +625,25 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
         Ok(())
     }
 
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        Dopri5::set_stop_times(self, times)
-    }
-
     /// One accepted step (after as many rejected attempts as error control
     /// or failing right-hand sides need), never past `t_limit` or the next
     /// stop time. A `t_limit` equal to the current time takes no step and
     /// returns a zero-length [`Step`] with [`Landing::Limit`].
     ///
     /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`] if `system`
-    /// has another dimension than at `init`, [`OdeError::EndBeforeStart`],
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`] if
+    /// `system` has another dimension than at `init`, [`OdeError::EndBeforeStart`],
     /// [`OdeError::StepBudgetExceeded`], [`OdeError::StepSizeTooSmall`],
     /// [`OdeError::RhsFailed`]; each names the time reached, where the
     /// integrator stays.
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        self.check_ready(system)?;
+        check_ready(self.initialised, self.y.len(), system)?;
         let t = self.t;
-        if t_limit.is_nan() || t_limit < t {
-            return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
-        }
-        if t_limit == t {
-            return Ok(Step {
-                t_start: t,
-                t_end: t,
-                landing: Landing::Limit,
-            });
+        let attempts = self.stats.steps + self.stats.rejected_steps;
+        if let Some(step) = begin_step(t, t_limit, attempts, self.options.max_steps)? {
+            return Ok(step);
         }
         let max_steps = self.options.max_steps;
-        if self.stats.steps + self.stats.rejected_steps >= max_steps {
-            return Err(OdeError::StepBudgetExceeded { t, max_steps });
-        }
         if !self.f_valid {
             self.refresh_derivative(system)?;
         }
@@ -788,30 +732,14 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
         }
     }
 
-    fn time(&self) -> f64 {
-        Dopri5::time(self)
-    }
-
-    fn state(&self) -> &[f64] {
-        Dopri5::state(self)
-    }
-
-    fn has_dense_output(&self) -> bool {
-        Dopri5::has_dense_output(self)
-    }
-
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        Dopri5::interpolate(self, t, y)
-    }
-
     /// Re-evaluates `f` at the current state on the right branch and
     /// forgets the controller's error history; the step-size guess is kept.
     ///
     /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`],
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`],
     /// [`OdeError::RhsFailed`].
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        self.check_ready(system)?;
+        check_ready(self.initialised, self.y.len(), system)?;
         if self.k7_in_f {
             // The dense output keeps the last step's k7.
             std::mem::swap(&mut self.dense_k7, &mut self.f);
@@ -819,10 +747,6 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
         }
         self.stats.restarts += 1;
         self.refresh_derivative(system)
-    }
-
-    fn statistics(&self) -> Statistics {
-        Dopri5::statistics(self)
     }
 }
 

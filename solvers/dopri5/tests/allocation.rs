@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use common::{BREAKS, piecewise};
 use railwear_dopri5::Dopri5;
-use railwear_ode::{Integrator, Options};
+use railwear_ode::{Integrator, IntegratorCore, Options};
 
 struct Counting;
 

@@ -20,7 +20,7 @@ mod common;
 
 use common::{BREAKS, T_END, oscillator, piecewise, two_dof};
 use railwear_dopri5::Dopri5;
-use railwear_ode::{Integrator, Options, Statistics};
+use railwear_ode::{Integrator, IntegratorCore, Options, Statistics};
 
 fn counters(s: Statistics) -> (u64, u64, u64, u64) {
     (s.steps, s.rejected_steps, s.rhs_evaluations, s.restarts)

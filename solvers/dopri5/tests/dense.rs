@@ -12,7 +12,7 @@ mod common;
 
 use common::{T_END, amplitudes, oscillator, relative_error, slope, two_dof};
 use railwear_dopri5::Dopri5;
-use railwear_ode::{Integrator, OdeError, Options};
+use railwear_ode::{Integrator, IntegratorCore, OdeError, Options};
 
 /// The largest local error of the dense output at 9 interior points of
 /// every step, relative to the amplitudes.

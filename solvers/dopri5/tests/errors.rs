@@ -1,50 +1,15 @@
-//! Bad input and failures: each is the right `OdeError` variant, never a panic.
+//! Failures specific to this method. The contract every integrator shares
+//! (bad inputs, the error variants, stop times, the step budget, restarts)
+//! is checked once over every `Method` in the workspace's
+//! `tests/conformance.rs`.
 
 // Test code: a failed unwrap or expect is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
-use common::{Empty, FailsAfter, Failure, oscillator};
 use railwear_dopri5::Dopri5;
-use railwear_ode::{AbsTol, Integrator, OdeError, Options, RhsError};
-
-#[test]
-fn dimension_zero() {
-    assert_eq!(
-        Dopri5::default().init(&Empty, 0.0, &[]),
-        Err(OdeError::ZeroDimension)
-    );
-}
-
-#[test]
-fn wrong_initial_state_length() {
-    let (o, _) = oscillator();
-    assert_eq!(
-        Dopri5::default().init(&o, 0.0, &[1.0]),
-        Err(OdeError::StateLength {
-            expected: 2,
-            got: 1
-        })
-    );
-}
-
-#[test]
-fn nan_initial_state_and_time() {
-    let (o, _) = oscillator();
-    assert!(matches!(
-        Dopri5::default().init(&o, 0.0, &[f64::NAN, 0.0]),
-        Err(OdeError::NonFiniteState { index: 0, value }) if value.is_nan()
-    ));
-    assert!(matches!(
-        Dopri5::default().init(&o, 0.0, &[0.0, f64::NEG_INFINITY]),
-        Err(OdeError::NonFiniteState { index: 1, .. })
-    ));
-    assert!(matches!(
-        Dopri5::default().init(&o, f64::NAN, &[1.0, 0.0]),
-        Err(OdeError::NonFiniteTime { .. })
-    ));
-}
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeError, Options, RhsError};
+use railwear_validation::fixtures::oscillator;
+use railwear_validation::{FailsAfter, Failure};
 
 #[test]
 fn invalid_options() {
@@ -82,78 +47,6 @@ fn invalid_options() {
         Err(OdeError::AtolLength {
             expected: 2,
             got: 3
-        })
-    );
-}
-
-#[test]
-fn end_time_before_start() {
-    let (o, y0) = oscillator();
-    let mut dp = Dopri5::default();
-    dp.init(&o, 0.5, &y0).unwrap();
-    assert_eq!(
-        dp.advance_to(&o, 0.25),
-        Err(OdeError::EndBeforeStart {
-            t: 0.5,
-            t_end: 0.25
-        })
-    );
-    assert_eq!(
-        dp.step(&o, -1.0),
-        Err(OdeError::EndBeforeStart {
-            t: 0.5,
-            t_end: -1.0
-        })
-    );
-    assert!(matches!(
-        dp.advance_to(&o, f64::NAN),
-        Err(OdeError::EndBeforeStart { t, .. }) if t == 0.5
-    ));
-    // A limit equal to the current time is no step at all.
-    let s = dp.step(&o, 0.5).unwrap();
-    assert_eq!((s.t_start, s.t_end), (0.5, 0.5));
-    assert_eq!(dp.statistics().steps, 0);
-}
-
-#[test]
-fn stop_times_out_of_order_or_not_finite() {
-    let mut dp = Dopri5::default();
-    assert_eq!(
-        dp.set_stop_times(&[0.2, 0.1]),
-        Err(OdeError::StopTimesNotIncreasing {
-            index: 1,
-            value: 0.1
-        })
-    );
-    assert!(matches!(
-        dp.set_stop_times(&[0.1, f64::INFINITY]),
-        Err(OdeError::StopTimesNotIncreasing { index: 1, .. })
-    ));
-}
-
-#[test]
-fn use_before_init_and_with_another_system() {
-    let (o, _) = oscillator();
-    let mut dp = Dopri5::default();
-    assert_eq!(dp.step(&o, 1.0), Err(OdeError::NotInitialised));
-    assert_eq!(dp.restart(&o), Err(OdeError::NotInitialised));
-    assert_eq!(
-        dp.interpolate(0.0, &mut [0.0; 2]),
-        Err(OdeError::NotInitialised)
-    );
-    dp.init(&o, 0.0, &[1.0, 0.0]).unwrap();
-    assert_eq!(
-        dp.step(&Empty, 1.0),
-        Err(OdeError::StateLength {
-            expected: 2,
-            got: 0
-        })
-    );
-    assert_eq!(
-        dp.interpolate(0.0, &mut [0.0; 1]),
-        Err(OdeError::StateLength {
-            expected: 2,
-            got: 1
         })
     );
 }
@@ -216,40 +109,6 @@ fn failing_rhs_in_fixed_step_mode_fails_at_once() {
         "{err:?}"
     );
     assert_eq!(dp.statistics().rejected_steps, 0);
-}
-
-#[test]
-fn failing_rhs_at_the_initial_time() {
-    let (o, y0) = oscillator();
-    let s = FailsAfter {
-        inner: o,
-        t_bad: 0.0,
-        how: Failure::NaN,
-    };
-    assert!(matches!(
-        Dopri5::default().init(&s, 0.0, &y0),
-        Err(OdeError::RhsFailed { t, source: RhsError::NonFinite { index: 1 } }) if t == 0.0
-    ));
-}
-
-/// `max_steps` = 10 counts accepted plus rejected steps; the error names
-/// the time reached.
-#[test]
-fn step_budget_exceeded() {
-    let (o, y0) = oscillator();
-    let mut dp = Dopri5::new(Options::default().with_max_steps(10));
-    dp.init(&o, 0.0, &y0).unwrap();
-    let err = dp.advance_to(&o, 1.0).unwrap_err();
-    assert_eq!(
-        err,
-        OdeError::StepBudgetExceeded {
-            t: dp.time(),
-            max_steps: 10
-        }
-    );
-    let st = dp.statistics();
-    assert_eq!(st.steps + st.rejected_steps, 10);
-    assert!(dp.time() > 0.0);
 }
 
 /// A minimum step above what the tolerance needs: error control asks for

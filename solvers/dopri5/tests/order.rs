@@ -15,7 +15,7 @@ mod common;
 
 use common::{T_END, amplitudes, free_run_errors, oscillator, relative_error, slope, two_dof};
 use railwear_dopri5::Dopri5;
-use railwear_ode::{Integrator, OdeSystem, Options};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 
 /// h = T_END / n = 1e-4 .. 1.25e-5. At the largest, h omega = 0.19 (300 Hz)
 /// and 0.30 (the 2-dof's 480 Hz mode), inside the asymptotic range (the

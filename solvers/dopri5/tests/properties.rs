@@ -8,7 +8,7 @@ mod common;
 use common::piecewise;
 use proptest::prelude::*;
 use railwear_dopri5::Dopri5;
-use railwear_ode::{Integrator, Landing, Options};
+use railwear_ode::{Integrator, IntegratorCore, Landing, Options};
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]

@@ -9,7 +9,7 @@ mod common;
 
 use common::{BREAKS, T_END, amplitudes, piecewise, relative_error, slope};
 use railwear_dopri5::Dopri5;
-use railwear_ode::{Integrator, Landing, Options, Statistics};
+use railwear_ode::{Integrator, IntegratorCore, Landing, Options, Statistics};
 
 /// What a run over the piecewise problem to T_END produced.
 struct Run {

@@ -9,7 +9,7 @@ mod common;
 
 use common::{T_END, amplitudes, free_run_errors, oscillator, two_dof};
 use railwear_dopri5::Dopri5;
-use railwear_ode::{Integrator, OdeSystem, Options};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 
 /// rtol = 1e-3 .. 1e-10 (atol = rtol times `atol_scale`): for each, the
 /// largest error relative to the amplitudes at every step end and at 9

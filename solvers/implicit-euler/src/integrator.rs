@@ -2,8 +2,9 @@
 //! factorisation, fixed or adaptive steps.
 
 use railwear_ode::{
-    Branch, FiniteDifferenceJacobian, Integrator, Landing, OdeError, OdeSystem, Options, RhsError,
-    Statistics, Step, StopTimes, check_initial_condition, clamp_step, eval_rhs, step_size,
+    Branch, FiniteDifferenceJacobian, Integrator, IntegratorCore, Landing, OdeError, OdeSystem,
+    Options, RhsError, Statistics, Step, StopTimes, begin_step, check_buffer,
+    check_initial_condition, check_ready, clamp_step, eval_rhs, interpolation_end, step_size,
     wrms_norm,
 };
 
@@ -189,90 +190,6 @@ impl ImplicitEuler {
             Some(h) => Some(h),
             None => self.control.h_next,
         }
-    }
-
-    /// `"implicit-euler"`. The same as [`Integrator::name`], callable without
-    /// naming the system type (as are the other system-independent methods
-    /// below).
-    #[must_use]
-    pub fn name(&self) -> &'static str {
-        "implicit-euler"
-    }
-
-    /// The configuration; see [`Integrator::options`].
-    #[must_use]
-    pub fn options(&self) -> &Options {
-        &self.options
-    }
-
-    /// Always `false`: [`interpolate`](Self::interpolate) is linear, not
-    /// a dense output of the method's order; see
-    /// [`Integrator::has_dense_output`].
-    #[must_use]
-    pub fn has_dense_output(&self) -> bool {
-        false
-    }
-
-    /// Replaces the stop times; see [`Integrator::set_stop_times`].
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    pub fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// Linear interpolation over the last step; see
-    /// [`Integrator::interpolate`].
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`] if `y` does
-    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
-    pub fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let ws = match (&self.ws, self.initialised) {
-            (Some(ws), true) => ws,
-            _ => return Err(OdeError::NotInitialised),
-        };
-        if y.len() != ws.n {
-            return Err(OdeError::StateLength {
-                expected: ws.n,
-                got: y.len(),
-            });
-        }
-        let (t_lo, t_hi) = (ws.t_prev, ws.t);
-        if t.is_nan() || t < t_lo || t > t_hi {
-            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
-        }
-        if t == t_hi {
-            y.copy_from_slice(&ws.y);
-            return Ok(());
-        }
-        let s = (t - t_lo) / (t_hi - t_lo);
-        for ((out, a), b) in y.iter_mut().zip(&ws.y_prev).zip(&ws.y) {
-            *out = a + s * (b - a);
-        }
-        Ok(())
-    }
-
-    /// The current time \[s\] (NaN before [`Integrator::init`]). The same as
-    /// [`Integrator::time`], callable without naming the system type.
-    #[must_use]
-    pub fn time(&self) -> f64 {
-        self.ws.as_ref().map_or(f64::NAN, |ws| ws.t)
-    }
-
-    /// The current state (empty before [`Integrator::init`]). The same as
-    /// [`Integrator::state`].
-    #[must_use]
-    pub fn state(&self) -> &[f64] {
-        self.ws.as_ref().map_or(&[], |ws| &ws.y)
-    }
-
-    /// The work done since [`Integrator::init`]. The same as
-    /// [`Integrator::statistics`].
-    #[must_use]
-    pub fn statistics(&self) -> Statistics {
-        self.stats
     }
 
     fn workspace(&mut self) -> Result<&mut Workspace, OdeError> {
@@ -478,15 +395,73 @@ impl ImplicitEuler {
     }
 }
 
-impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
+impl IntegratorCore for ImplicitEuler {
+    /// `"implicit-euler"`.
     fn name(&self) -> &'static str {
-        ImplicitEuler::name(self)
+        "implicit-euler"
     }
 
+    /// The configuration; see [`IntegratorCore::options`].
     fn options(&self) -> &Options {
-        ImplicitEuler::options(self)
+        &self.options
     }
 
+    /// Always `false`: [`interpolate`](Self::interpolate) is linear, not
+    /// a dense output of the method's order; see
+    /// [`IntegratorCore::has_dense_output`].
+    fn has_dense_output(&self) -> bool {
+        false
+    }
+
+    /// Replaces the stop times; see [`IntegratorCore::set_stop_times`].
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.stop_times = StopTimes::new(times)?;
+        Ok(())
+    }
+
+    /// Linear interpolation over the last step; see
+    /// [`IntegratorCore::interpolate`].
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
+    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        let ws = match (&self.ws, self.initialised) {
+            (Some(ws), true) => ws,
+            _ => return Err(OdeError::NotInitialised),
+        };
+        check_buffer(true, ws.n, y.len())?;
+        let (t_lo, t_hi) = (ws.t_prev, ws.t);
+        if interpolation_end(t, (t_lo, &ws.y_prev), (t_hi, &ws.y), y)? {
+            return Ok(());
+        }
+        let s = (t - t_lo) / (t_hi - t_lo);
+        for ((out, a), b) in y.iter_mut().zip(&ws.y_prev).zip(&ws.y) {
+            *out = a + s * (b - a);
+        }
+        Ok(())
+    }
+
+    /// The current time \[s\] (NaN before [`IntegratorCore::init`]).
+    fn time(&self) -> f64 {
+        self.ws.as_ref().map_or(f64::NAN, |ws| ws.t)
+    }
+
+    /// The current state (empty before [`IntegratorCore::init`]).
+    fn state(&self) -> &[f64] {
+        self.ws.as_ref().map_or(&[], |ws| &ws.y)
+    }
+
+    /// The work done since [`IntegratorCore::init`].
+    fn statistics(&self) -> Statistics {
+        self.stats
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.initialised = false;
         check_initial_condition(system, &self.options, t0, y0)?;
@@ -508,30 +483,15 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
         Ok(())
     }
 
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        ImplicitEuler::set_stop_times(self, times)
-    }
-
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
         let (n, t) = {
             let ws = self.workspace()?;
             (ws.n, ws.t)
         };
-        if system.dim() != n {
-            return Err(OdeError::StateLength {
-                expected: n,
-                got: system.dim(),
-            });
-        }
-        if t_limit.is_nan() || t_limit < t {
-            return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
-        }
-        if t_limit == t {
-            return Ok(Step {
-                t_start: t,
-                t_end: t,
-                landing: Landing::Limit,
-            });
+        check_ready(true, n, system)?;
+        let attempts = self.stats.steps + self.stats.rejected_steps;
+        if let Some(step) = begin_step(t, t_limit, attempts, self.options.max_steps)? {
+            return Ok(step);
         }
         if self.control.restart_pending {
             self.restart_now(system)?;
@@ -634,36 +594,11 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
         }
     }
 
-    fn time(&self) -> f64 {
-        ImplicitEuler::time(self)
-    }
-
-    fn state(&self) -> &[f64] {
-        ImplicitEuler::state(self)
-    }
-
-    fn has_dense_output(&self) -> bool {
-        ImplicitEuler::has_dense_output(self)
-    }
-
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        ImplicitEuler::interpolate(self, t, y)
-    }
-
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
         let n = self.workspace()?.n;
-        if system.dim() != n {
-            return Err(OdeError::StateLength {
-                expected: n,
-                got: system.dim(),
-            });
-        }
+        check_ready(true, n, system)?;
         self.stats.restarts += 1;
         self.restart_now(system)
-    }
-
-    fn statistics(&self) -> Statistics {
-        ImplicitEuler::statistics(self)
     }
 }
 

@@ -123,8 +123,8 @@
 //! recomputed, and `statistics().restarts` counts it.
 //!
 //! # Output
-//! [`has_dense_output`](railwear_ode::Integrator::has_dense_output) is
-//! false: [`interpolate`](railwear_ode::Integrator::interpolate) is linear
+//! [`has_dense_output`](railwear_ode::IntegratorCore::has_dense_output) is
+//! false: [`interpolate`](railwear_ode::IntegratorCore::interpolate) is linear
 //! between the two ends of the last step (error `O(h^2)` locally, below the
 //! method's `O(h)` global error), and [`railwear_ode::solve`] lands on output
 //! times instead.

@@ -13,7 +13,7 @@ use std::cell::Cell;
 
 use nalgebra::DMatrix;
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{Integrator, OdeSystem, Options, RhsError};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError};
 use railwear_validation::{
     ForcedOscillator, LinearSystem, PiecewiseForcing, Rober, TorsionalCreep, VanDerPol,
 };

@@ -4,14 +4,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::{ImplicitEuler, NewtonOptions};
-use railwear_ode::{Integrator, Landing, OdeSystem, Options, solve_at};
+use railwear_ode::{Integrator, IntegratorCore, Landing, OdeSystem, Options, solve_at};
 use railwear_validation::ForcedOscillator;
 
 #[test]
 fn names_and_modes() {
     let ie = ImplicitEuler::default();
     assert_eq!(ie.name(), "implicit-euler");
-    assert!(!Integrator::<ForcedOscillator>::has_dense_output(&ie));
     assert!(!ie.has_dense_output());
     assert!(!ie.is_fixed_step());
     assert_eq!(ie.next_step_size(), None);
@@ -21,10 +20,6 @@ fn names_and_modes() {
     let tuned =
         ImplicitEuler::default().with_newton(NewtonOptions::default().with_max_iterations(7));
     assert_eq!(tuned.newton_options().max_iterations, 7);
-    assert_eq!(
-        Integrator::<ForcedOscillator>::options(&fixed).fixed_step,
-        Some(1e-4)
-    );
     assert_eq!(fixed.options().fixed_step, Some(1e-4));
 }
 

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{Integrator, OdeSystem, Options};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 use railwear_validation::{ForcedOscillator, TwoDofLinear, max_abs_error};
 
 /// Integrates from `(0, y0)` to `t_end` and returns the final state.

@@ -9,7 +9,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{Integrator, OdeSystem, Options, RhsError, Statistics};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError, Statistics};
 use railwear_validation::{ForcedOscillator, Rober, TorsionalCreep};
 
 /// `(steps, rejected, rhs, jacobian rhs, jacobians, LU, Newton iterations,

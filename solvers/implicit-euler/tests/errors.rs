@@ -1,10 +1,12 @@
-//! Bad input and failures: each must be the right typed error, naming the
-//! offending value or the time reached, never a panic.
+//! Failures specific to this method. The contract every integrator shares
+//! (bad inputs, the error variants, stop times, the step budget, restarts)
+//! is checked once over every `Method` in the workspace's
+//! `tests/conformance.rs`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::{ImplicitEuler, NewtonOptions};
-use railwear_ode::{AbsTol, Integrator, OdeError, OdeSystem, Options, RhsError};
+use railwear_ode::{Integrator, IntegratorCore, OdeError, OdeSystem, Options, RhsError};
 use railwear_validation::ForcedOscillator;
 
 /// `y' = lambda y`, optionally failing (or returning NaN) for `t` in
@@ -62,83 +64,9 @@ impl OdeSystem for Scalar {
     }
 }
 
-/// A system with no states.
-struct Empty;
-
-impl OdeSystem for Empty {
-    fn dim(&self) -> usize {
-        0
-    }
-    fn rhs(&self, _t: f64, _y: &[f64], _dydt: &mut [f64]) -> Result<(), RhsError> {
-        Ok(())
-    }
-}
-
 fn init_error(options: Options, y0: &[f64]) -> OdeError {
     let mut ie = ImplicitEuler::new(options);
     ie.init(&ForcedOscillator::default(), 0.0, y0).unwrap_err()
-}
-
-#[test]
-fn dimension_zero() {
-    let mut ie = ImplicitEuler::default();
-    assert_eq!(ie.init(&Empty, 0.0, &[]), Err(OdeError::ZeroDimension));
-}
-
-#[test]
-fn wrong_state_length() {
-    assert_eq!(
-        init_error(Options::default(), &[1.0, 0.0, 0.0]),
-        OdeError::StateLength {
-            expected: 2,
-            got: 3
-        }
-    );
-}
-
-#[test]
-fn nan_state() {
-    match init_error(Options::default(), &[1.0, f64::NAN]) {
-        OdeError::NonFiniteState { index: 1, value } => assert!(value.is_nan()),
-        other => panic!("{other:?}"),
-    }
-}
-
-#[test]
-fn non_finite_initial_time() {
-    let mut ie = ImplicitEuler::default();
-    let o = ForcedOscillator::default();
-    assert!(matches!(
-        ie.init(&o, f64::INFINITY, &o.y0),
-        Err(OdeError::NonFiniteTime { .. })
-    ));
-}
-
-#[test]
-fn bad_tolerances() {
-    let y0 = [1.0, 0.0];
-    assert!(matches!(
-        init_error(Options::default().with_rtol(-1e-6), &y0),
-        OdeError::InvalidOption { name: "rtol", value, .. } if value == -1e-6
-    ));
-    assert!(matches!(
-        init_error(Options::default().with_atol(AbsTol::Scalar(0.0)), &y0),
-        OdeError::InvalidOption { name: "atol", .. }
-    ));
-    assert!(matches!(
-        init_error(Options::default().with_rtol(f64::NAN), &y0),
-        OdeError::InvalidOption { name: "rtol", .. }
-    ));
-    assert_eq!(
-        init_error(
-            Options::default().with_atol(AbsTol::PerComponent(vec![1e-9])),
-            &y0
-        ),
-        OdeError::AtolLength {
-            expected: 2,
-            got: 1
-        }
-    );
 }
 
 #[test]
@@ -171,69 +99,6 @@ fn bad_newton_options() {
     ));
     // A failed init leaves the integrator uninitialised.
     assert_eq!(ie.step(&o, 1.0), Err(OdeError::NotInitialised));
-}
-
-#[test]
-fn end_before_start() {
-    let o = ForcedOscillator::default();
-    let mut ie = ImplicitEuler::default();
-    ie.init(&o, 1.0, &o.y0).unwrap();
-    assert_eq!(
-        ie.advance_to(&o, 0.5),
-        Err(OdeError::EndBeforeStart { t: 1.0, t_end: 0.5 })
-    );
-    assert_eq!(
-        ie.step(&o, 0.5),
-        Err(OdeError::EndBeforeStart { t: 1.0, t_end: 0.5 })
-    );
-    assert!(matches!(
-        ie.step(&o, f64::NAN),
-        Err(OdeError::EndBeforeStart { t: 1.0, .. })
-    ));
-}
-
-#[test]
-fn unordered_stop_times() {
-    let mut ie = ImplicitEuler::default();
-    assert_eq!(
-        ie.set_stop_times(&[0.1, 0.3, 0.2]),
-        Err(OdeError::StopTimesNotIncreasing {
-            index: 2,
-            value: 0.2
-        })
-    );
-    assert_eq!(
-        ie.set_stop_times(&[0.1, 0.1]),
-        Err(OdeError::StopTimesNotIncreasing {
-            index: 1,
-            value: 0.1
-        })
-    );
-}
-
-#[test]
-fn use_before_init() {
-    let o = ForcedOscillator::default();
-    let mut ie = ImplicitEuler::default();
-    assert_eq!(ie.step(&o, 1.0), Err(OdeError::NotInitialised));
-    assert_eq!(ie.restart(&o), Err(OdeError::NotInitialised));
-    let mut y = [0.0; 2];
-    assert_eq!(ie.interpolate(0.0, &mut y), Err(OdeError::NotInitialised));
-}
-
-/// A system of another dimension handed to `step` after `init`.
-#[test]
-fn system_of_other_dimension() {
-    let o = ForcedOscillator::default();
-    let mut ie = ImplicitEuler::default();
-    ie.init(&o, 0.0, &o.y0).unwrap();
-    assert_eq!(
-        ie.step(&Scalar::new(-1.0), 1.0),
-        Err(OdeError::StateLength {
-            expected: 2,
-            got: 1
-        })
-    );
 }
 
 /// The right-hand side fails on `[0.5, 0.6)`: the adaptive integrator
@@ -283,22 +148,6 @@ fn fixed_rhs_failure_fails_at_once() {
         other => panic!("{other:?}"),
     }
     assert_eq!(ie.statistics().rejected_steps, 1);
-}
-
-#[test]
-fn step_budget_names_the_time() {
-    let o = ForcedOscillator::default();
-    let mut ie = ImplicitEuler::new(Options::default().with_max_steps(100));
-    ie.init(&o, 0.0, &o.y0).unwrap();
-    match ie.advance_to(&o, 1.0) {
-        Err(OdeError::StepBudgetExceeded { t, max_steps: 100 }) => {
-            assert_eq!(t, ie.time());
-            assert!(t > 0.0 && t < 1.0);
-        }
-        other => panic!("{other:?}"),
-    }
-    let s = ie.statistics();
-    assert_eq!(s.steps + s.rejected_steps, 100);
 }
 
 /// `y' = -100 y` with h = 0.1 and a reported Jacobian of 0: simplified
@@ -385,29 +234,4 @@ fn step_size_too_small() {
         }
         other => panic!("{other:?}"),
     }
-}
-
-#[test]
-fn interpolation_out_of_range() {
-    let o = ForcedOscillator::default();
-    let mut ie = ImplicitEuler::new(Options::default().with_fixed_step(1e-4));
-    ie.init(&o, 0.0, &o.y0).unwrap();
-    ie.step(&o, 1.0).unwrap();
-    let mut y = [0.0; 2];
-    assert_eq!(
-        ie.interpolate(2e-4, &mut y),
-        Err(OdeError::InterpolationOutOfRange {
-            t: 2e-4,
-            t_lo: 0.0,
-            t_hi: 1e-4
-        })
-    );
-    let mut short = [0.0; 1];
-    assert_eq!(
-        ie.interpolate(0.5e-4, &mut short),
-        Err(OdeError::StateLength {
-            expected: 2,
-            got: 1
-        })
-    );
 }

@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{Integrator, Landing, Options};
+use railwear_ode::{Integrator, IntegratorCore, Landing, Options};
 use railwear_validation::LinearSystem;
 
 /// A stable system with `reals` real eigenvalues in [-1e6, -0.1] (stiff to

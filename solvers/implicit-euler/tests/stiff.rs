@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{AbsTol, Integrator, OdeSystem, Options, RhsError, Statistics};
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, RhsError, Statistics};
 use railwear_validation::{Rober, TorsionalCreep, VanDerPol};
 
 /// Hides a system's analytic Jacobian, so the integrator falls back to

@@ -5,7 +5,7 @@
 
 use nalgebra::DMatrix;
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{Integrator, Landing, OdeSystem, Options, RhsError, Step};
+use railwear_ode::{Integrator, IntegratorCore, Landing, OdeSystem, Options, RhsError, Step};
 use railwear_validation::{LinearSystem, PiecewiseForcing, max_abs_error};
 
 /// Breaks that no step size used here divides.

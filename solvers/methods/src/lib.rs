@@ -5,7 +5,7 @@
 //!
 //! ```
 //! use railwear_methods::Method;
-//! use railwear_ode::{Integrator, Options};
+//! use railwear_ode::{Integrator, IntegratorCore, Options};
 //! use railwear_validation::ForcedOscillator;
 //!
 //! let system = ForcedOscillator::default(); // 300 Hz, zeta = 0.05
@@ -117,7 +117,9 @@ impl FromStr for Method {
 
 #[cfg(not(feature = "cvode"))]
 mod unavailable {
-    use railwear_ode::{Integrator, OdeError, OdeSystem, Options, Statistics, Step};
+    use railwear_ode::{
+        Integrator, IntegratorCore, OdeError, OdeSystem, Options, Statistics, Step,
+    };
 
     /// Stands in for CVODE in a build without SUNDIALS: every call fails.
     pub struct Unavailable {
@@ -130,20 +132,14 @@ mod unavailable {
         }
     }
 
-    impl<S: OdeSystem + ?Sized> Integrator<S> for Unavailable {
+    impl IntegratorCore for Unavailable {
         fn name(&self) -> &'static str {
             "cvode"
         }
         fn options(&self) -> &Options {
             &self.options
         }
-        fn init(&mut self, _: &S, _: f64, _: &[f64]) -> Result<(), OdeError> {
-            Err(OdeError::Unavailable("cvode"))
-        }
         fn set_stop_times(&mut self, _: &[f64]) -> Result<(), OdeError> {
-            Err(OdeError::Unavailable("cvode"))
-        }
-        fn step(&mut self, _: &S, _: f64) -> Result<Step, OdeError> {
             Err(OdeError::Unavailable("cvode"))
         }
         fn time(&self) -> f64 {
@@ -158,11 +154,20 @@ mod unavailable {
         fn interpolate(&self, _: f64, _: &mut [f64]) -> Result<(), OdeError> {
             Err(OdeError::Unavailable("cvode"))
         }
-        fn restart(&mut self, _: &S) -> Result<(), OdeError> {
-            Err(OdeError::Unavailable("cvode"))
-        }
         fn statistics(&self) -> Statistics {
             Statistics::default()
+        }
+    }
+
+    impl<S: OdeSystem + ?Sized> Integrator<S> for Unavailable {
+        fn init(&mut self, _: &S, _: f64, _: &[f64]) -> Result<(), OdeError> {
+            Err(OdeError::Unavailable("cvode"))
+        }
+        fn step(&mut self, _: &S, _: f64) -> Result<Step, OdeError> {
+            Err(OdeError::Unavailable("cvode"))
+        }
+        fn restart(&mut self, _: &S) -> Result<(), OdeError> {
+            Err(OdeError::Unavailable("cvode"))
         }
     }
 }

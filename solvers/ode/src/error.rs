@@ -14,12 +14,33 @@ pub enum OdeError {
     /// The system has dimension 0.
     #[error("the system has dimension 0; it needs at least one state")]
     ZeroDimension,
-    /// The initial state's length differs from the system's dimension.
+    /// The initial state's length differs from the system's dimension
+    /// (at [`Integrator::init`](crate::Integrator::init)).
     #[error("initial state has length {got}, the system has dimension {expected}")]
-    StateLength {
+    InitialStateLength {
         /// The system's dimension.
         expected: usize,
-        /// The length given.
+        /// The length of the initial state given.
+        got: usize,
+    },
+    /// The system passed to a step or restart has another dimension than the
+    /// one the integrator was initialised with.
+    #[error(
+        "the system has dimension {got}, the integrator was initialised with dimension {expected}"
+    )]
+    DimensionChanged {
+        /// The dimension at [`Integrator::init`](crate::Integrator::init).
+        expected: usize,
+        /// The system's dimension now.
+        got: usize,
+    },
+    /// An output buffer (of [`IntegratorCore::interpolate`](crate::IntegratorCore::interpolate),
+    /// for example) does not have the system's dimension.
+    #[error("output buffer has length {got}, the system has dimension {expected}")]
+    BufferLength {
+        /// The system's dimension.
+        expected: usize,
+        /// The length of the buffer given.
         got: usize,
     },
     /// A component of the initial state is NaN or infinite.

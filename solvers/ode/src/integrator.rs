@@ -24,38 +24,18 @@ pub struct Step {
     pub landing: Landing,
 }
 
-/// An integration method for an [`OdeSystem`] `S`.
+/// The part of an integration method that does not depend on the system
+/// type: its name and options, where it is (time, state, interpolation over
+/// the last step), the work it has done and the stop times it honours.
 ///
-/// The system is passed to every call rather than owned, so a caller can
-/// change its inputs between calls (a control loop holding an input between
-/// samples); after such a change, call [`restart`](Self::restart).
-///
-/// All methods (RK4, Dormand-Prince, implicit Euler, CVODE) implement this
-/// trait, so swapping one for another is one value: see
-/// `railwear_methods::Method`.
-///
-/// # Stop times
-/// [`set_stop_times`](Self::set_stop_times) declares the times where the
-/// right-hand side is discontinuous. Every method lands on each one exactly
-/// (the returned [`time`](Self::time) is bitwise the stop time), evaluates the
-/// stage at the end of that step on the left branch
-/// ([`OdeSystem::rhs_left`]), and restarts past it as if from a new initial
-/// condition (no derivative or history is carried across).
-pub trait Integrator<S: OdeSystem + ?Sized> {
+/// Every [`Integrator`] is an `IntegratorCore`; the split lets a concrete
+/// integrator answer `time()` or `statistics()` without naming a system type.
+pub trait IntegratorCore {
     /// Short name of the method, such as `"dopri5"`.
     fn name(&self) -> &'static str;
 
     /// The configuration this integrator was built with.
     fn options(&self) -> &Options;
-
-    /// Sets the initial condition `y(t0) = y0` and resets the history and the
-    /// [`statistics`](Self::statistics). Stop times are kept.
-    ///
-    /// # Errors
-    /// [`OdeError::ZeroDimension`], [`OdeError::StateLength`],
-    /// [`OdeError::NonFiniteState`], [`OdeError::NonFiniteTime`], an invalid
-    /// option, or a right-hand side that fails at `t0`.
-    fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError>;
 
     /// Replaces the stop times (finite, strictly increasing; those at or
     /// before the current time are ignored).
@@ -63,14 +43,6 @@ pub trait Integrator<S: OdeSystem + ?Sized> {
     /// # Errors
     /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError>;
-
-    /// Takes one step from the current time, never past `t_limit` nor past the
-    /// next stop time; a step that reaches either lands on it exactly.
-    ///
-    /// # Errors
-    /// [`OdeError::EndBeforeStart`] if `t_limit` is before the current time,
-    /// or a failure of the method (each names the time reached).
-    fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError>;
 
     /// The current time \[s\].
     fn time(&self) -> f64;
@@ -84,12 +56,59 @@ pub trait Integrator<S: OdeSystem + ?Sized> {
     /// interpolating.
     fn has_dense_output(&self) -> bool;
 
-    /// Writes `y(t)` for a `t` inside the last step into `y`.
+    /// Writes `y(t)` for a `t` inside the last step into `y`. At the ends of
+    /// the step it returns the stored states bitwise.
     ///
     /// # Errors
-    /// [`OdeError::InterpolationOutOfRange`] outside the last step,
-    /// [`OdeError::NotInitialised`] before [`init`](Self::init).
+    /// [`OdeError::NotInitialised`] before [`Integrator::init`],
+    /// [`OdeError::BufferLength`] if `y` does not have the system's
+    /// dimension, [`OdeError::InterpolationOutOfRange`] outside the last step.
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError>;
+
+    /// The work done since [`Integrator::init`].
+    fn statistics(&self) -> Statistics;
+}
+
+/// An integration method for an [`OdeSystem`] `S`: the part of the method
+/// that needs the system (initial condition, steps, restarts).
+///
+/// The system is passed to every call rather than owned, so a caller can
+/// change its inputs between calls (a control loop holding an input between
+/// samples); after such a change, call [`restart`](Self::restart).
+///
+/// All methods (RK4, Dormand-Prince, implicit Euler, CVODE) implement this
+/// trait, so swapping one for another is one value: see
+/// `railwear_methods::Method`.
+///
+/// # Stop times
+/// [`set_stop_times`](IntegratorCore::set_stop_times) declares the times
+/// where the right-hand side is discontinuous. Every method lands on each one
+/// exactly (the returned [`time`](IntegratorCore::time) is bitwise the stop
+/// time), evaluates the stage at the end of that step on the left branch
+/// ([`OdeSystem::rhs_left`]), and restarts past it as if from a new initial
+/// condition (no derivative or history is carried across).
+pub trait Integrator<S: OdeSystem + ?Sized>: IntegratorCore {
+    /// Sets the initial condition `y(t0) = y0` and resets the history and the
+    /// [`statistics`](IntegratorCore::statistics). Stop times are kept.
+    ///
+    /// # Errors
+    /// [`OdeError::ZeroDimension`], [`OdeError::InitialStateLength`],
+    /// [`OdeError::NonFiniteState`], [`OdeError::NonFiniteTime`], an invalid
+    /// option, or a right-hand side that fails at `t0`.
+    fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError>;
+
+    /// Takes one step from the current time, never past `t_limit` nor past the
+    /// next stop time; a step that reaches either lands on it exactly. A
+    /// `t_limit` equal to the current time takes no step and returns a
+    /// zero-length [`Step`] with [`Landing::Limit`].
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`] if
+    /// `system` has another dimension than at `init`,
+    /// [`OdeError::EndBeforeStart`] if `t_limit` is before the current time,
+    /// [`OdeError::StepBudgetExceeded`], or a failure of the method (each
+    /// names the time reached, where the integrator stays).
+    fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError>;
 
     /// Declares a discontinuity at the current time (the caller changed the
     /// system's inputs): the method forgets its history and continues from
@@ -97,11 +116,9 @@ pub trait Integrator<S: OdeSystem + ?Sized> {
     /// kept.
     ///
     /// # Errors
-    /// A right-hand side that fails at the current time.
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`], or a
+    /// right-hand side that fails at the current time.
     fn restart(&mut self, system: &S) -> Result<(), OdeError>;
-
-    /// The work done since [`init`](Self::init).
-    fn statistics(&self) -> Statistics;
 
     /// Integrates until the current time is exactly `t_end`, honouring the
     /// stop times in between.
@@ -121,21 +138,15 @@ pub trait Integrator<S: OdeSystem + ?Sized> {
     }
 }
 
-impl<S: OdeSystem + ?Sized, I: Integrator<S> + ?Sized> Integrator<S> for Box<I> {
+impl<I: IntegratorCore + ?Sized> IntegratorCore for Box<I> {
     fn name(&self) -> &'static str {
         (**self).name()
     }
     fn options(&self) -> &Options {
         (**self).options()
     }
-    fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        (**self).init(system, t0, y0)
-    }
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
         (**self).set_stop_times(times)
-    }
-    fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        (**self).step(system, t_limit)
     }
     fn time(&self) -> f64 {
         (**self).time()
@@ -149,22 +160,131 @@ impl<S: OdeSystem + ?Sized, I: Integrator<S> + ?Sized> Integrator<S> for Box<I> 
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
         (**self).interpolate(t, y)
     }
-    fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        (**self).restart(system)
-    }
     fn statistics(&self) -> Statistics {
         (**self).statistics()
+    }
+}
+
+impl<S: OdeSystem + ?Sized, I: Integrator<S> + ?Sized> Integrator<S> for Box<I> {
+    fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
+        (**self).init(system, t0, y0)
+    }
+    fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
+        (**self).step(system, t_limit)
+    }
+    fn restart(&mut self, system: &S) -> Result<(), OdeError> {
+        (**self).restart(system)
     }
     fn advance_to(&mut self, system: &S, t_end: f64) -> Result<(), OdeError> {
         (**self).advance_to(system, t_end)
     }
 }
 
+/// The checks every [`Integrator::step`] and [`Integrator::restart`] start
+/// with: the integrator has been initialised (`initialised`) for a state of
+/// `dim` components, and the system still has that dimension.
+///
+/// # Errors
+/// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`].
+pub fn check_ready<S: OdeSystem + ?Sized>(
+    initialised: bool,
+    dim: usize,
+    system: &S,
+) -> Result<(), OdeError> {
+    if !initialised {
+        return Err(OdeError::NotInitialised);
+    }
+    if system.dim() != dim {
+        return Err(OdeError::DimensionChanged {
+            expected: dim,
+            got: system.dim(),
+        });
+    }
+    Ok(())
+}
+
+/// The checks every [`IntegratorCore::interpolate`] starts with: initialised,
+/// and an output buffer of `got` components for a state of `dim`.
+///
+/// # Errors
+/// [`OdeError::NotInitialised`], [`OdeError::BufferLength`].
+pub fn check_buffer(initialised: bool, dim: usize, got: usize) -> Result<(), OdeError> {
+    if !initialised {
+        return Err(OdeError::NotInitialised);
+    }
+    if got != dim {
+        return Err(OdeError::BufferLength { expected: dim, got });
+    }
+    Ok(())
+}
+
+/// The range check and the end points every interpolation over a last step
+/// from `t_lo` to `t_hi` \[s\] (states `y_lo`, `y_hi`) starts with.
+///
+/// Returns `true` when `t` is an end of the step and `y` has been given that
+/// end's stored state bitwise; `false` when `t` lies strictly inside and the
+/// method's interpolant must fill `y`.
+///
+/// # Errors
+/// [`OdeError::InterpolationOutOfRange`] if `t` is NaN or outside
+/// `[t_lo, t_hi]`.
+pub fn interpolation_end(
+    t: f64,
+    (t_lo, y_lo): (f64, &[f64]),
+    (t_hi, y_hi): (f64, &[f64]),
+    y: &mut [f64],
+) -> Result<bool, OdeError> {
+    if !(t >= t_lo && t <= t_hi) {
+        return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
+    }
+    if t == t_hi {
+        y.copy_from_slice(y_hi);
+        return Ok(true);
+    }
+    if t == t_lo {
+        y.copy_from_slice(y_lo);
+        return Ok(true);
+    }
+    Ok(false)
+}
+
+/// The argument checks every [`Integrator::step`] makes at time `t` \[s\]
+/// before it tries a step towards `t_limit` \[s\], with `attempts` steps
+/// (accepted and rejected) of a budget of `max_steps` used.
+///
+/// Returns `Some` zero-length step with [`Landing::Limit`] when `t_limit`
+/// equals `t` (nothing to do), `None` when a step is to be tried.
+///
+/// # Errors
+/// [`OdeError::EndBeforeStart`] if `t_limit` is NaN or before `t`,
+/// [`OdeError::StepBudgetExceeded`] if the budget is used up.
+pub fn begin_step(
+    t: f64,
+    t_limit: f64,
+    attempts: u64,
+    max_steps: u64,
+) -> Result<Option<Step>, OdeError> {
+    if t_limit.is_nan() || t_limit < t {
+        return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
+    }
+    if t_limit == t {
+        return Ok(Some(Step {
+            t_start: t,
+            t_end: t,
+            landing: Landing::Limit,
+        }));
+    }
+    if attempts >= max_steps {
+        return Err(OdeError::StepBudgetExceeded { t, max_steps });
+    }
+    Ok(None)
+}
+
 /// Checks an initial condition against a system: the checks every
 /// [`Integrator::init`] starts with.
 ///
 /// # Errors
-/// [`OdeError::ZeroDimension`], [`OdeError::StateLength`],
+/// [`OdeError::ZeroDimension`], [`OdeError::InitialStateLength`],
 /// [`OdeError::NonFiniteState`], [`OdeError::NonFiniteTime`], or an invalid
 /// option.
 pub fn check_initial_condition<S: OdeSystem + ?Sized>(
@@ -178,7 +298,7 @@ pub fn check_initial_condition<S: OdeSystem + ?Sized>(
         return Err(OdeError::ZeroDimension);
     }
     if y0.len() != n {
-        return Err(OdeError::StateLength {
+        return Err(OdeError::InitialStateLength {
             expected: n,
             got: y0.len(),
         });

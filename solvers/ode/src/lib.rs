@@ -38,7 +38,10 @@ mod stop_times;
 mod system;
 
 pub use error::OdeError;
-pub use integrator::{Integrator, Landing, Step, check_initial_condition};
+pub use integrator::{
+    Integrator, IntegratorCore, Landing, Step, begin_step, check_buffer, check_initial_condition,
+    check_ready, interpolation_end,
+};
 pub use options::{AbsTol, Options, wrms_norm};
 pub use solve::{solve, solve_at};
 pub use sparsity::{PatternError, SparsityPattern};

@@ -6,7 +6,7 @@ use crate::{Integrator, OdeError, OdeSystem};
 /// `output_times` (finite, non-decreasing, none before the current time) and
 /// calls `observer(t, y)` at each of them, in order.
 ///
-/// Methods with their own dense output ([`Integrator::has_dense_output`])
+/// Methods with their own dense output ([`IntegratorCore::has_dense_output`](crate::IntegratorCore::has_dense_output))
 /// step freely and interpolate, so the outputs do not disturb the step
 /// sequence; the others land on each output time. The integrator ends at the
 /// last output time (with dense output: at the end of the step that covered

@@ -38,18 +38,18 @@
 //! naming the time at the start of the step; the state is left at that time.
 //!
 //! # Interpolation
-//! [`Integrator::interpolate`] is the cubic Hermite interpolant over the last
+//! [`IntegratorCore::interpolate`] is the cubic Hermite interpolant over the last
 //! step through `y_n`, `y_{n+1}` and the derivatives `f(t_n, y_n)`,
 //! `f(t_{n+1}-, y_{n+1})` (left branch at a stop time). For exact end data
 //! its error is at most `h^4 / 384 max |y''''|`; with the method's values
 //! the endpoint errors (`O(h^4)` global) are added, so the interpolant is
 //! accurate to the same order, `O(h^4)`, as the steps themselves. It is not
-//! the method's own continuous extension, so [`Integrator::has_dense_output`]
+//! the method's own continuous extension, so [`IntegratorCore::has_dense_output`]
 //! is `false` and [`railwear_ode::solve`] lands on output times instead.
 //!
 //! # Example
 //! ```
-//! use railwear_ode::{Integrator, OdeSystem, Options, RhsError};
+//! use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError};
 //! use railwear_rk4::Rk4;
 //!
 //! /// Harmonic oscillator x'' = -x.
@@ -74,8 +74,9 @@
 //! ```
 
 use railwear_ode::{
-    Branch, Integrator, Landing, OdeError, OdeSystem, Options, RhsError, Statistics, Step,
-    StopTimes, check_initial_condition, clamp_step, eval_rhs,
+    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
+    Statistics, Step, StopTimes, begin_step, check_buffer, check_initial_condition, check_ready,
+    clamp_step, eval_rhs, interpolation_end,
 };
 
 /// The classical four-stage Runge-Kutta method with the fixed step
@@ -175,117 +176,6 @@ impl Rk4 {
         }
     }
 
-    /// The method's short name, `"rk4"` ([`Integrator::name`]).
-    #[must_use]
-    pub fn name(&self) -> &'static str {
-        "rk4"
-    }
-
-    /// The configuration this integrator was built with
-    /// ([`Integrator::options`]).
-    #[must_use]
-    pub fn options(&self) -> &Options {
-        &self.options
-    }
-
-    /// The current time \[s\] ([`Integrator::time`]). The inherent methods
-    /// repeat the trait's system-independent ones so that calls on a
-    /// concrete integrator need no type annotation.
-    #[must_use]
-    pub fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// The current state ([`Integrator::state`]).
-    #[must_use]
-    pub fn state(&self) -> &[f64] {
-        &self.y
-    }
-
-    /// Replaces the stop times ([`Integrator::set_stop_times`]): finite,
-    /// strictly increasing; those at or before the current time are ignored.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    pub fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// Whether [`interpolate`](Self::interpolate) is the method's own dense
-    /// output ([`Integrator::has_dense_output`]): `false`.
-    #[must_use]
-    pub fn has_dense_output(&self) -> bool {
-        false
-    }
-
-    /// The work done since `init` ([`Integrator::statistics`]).
-    #[must_use]
-    pub fn statistics(&self) -> Statistics {
-        self.stats
-    }
-
-    /// Cubic Hermite interpolation over the last step (see the
-    /// [crate documentation](crate) for its accuracy). At the ends of the
-    /// step it returns the stored states bitwise.
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`] if `y` does
-    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
-    pub fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        if !self.initialised {
-            return Err(OdeError::NotInitialised);
-        }
-        if y.len() != self.y.len() {
-            return Err(OdeError::StateLength {
-                expected: self.y.len(),
-                got: y.len(),
-            });
-        }
-        let (t_lo, t_hi) = (self.t_prev, self.t);
-        if !(t >= t_lo && t <= t_hi) {
-            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
-        }
-        if t == t_hi {
-            y.copy_from_slice(&self.y);
-            return Ok(());
-        }
-        if t == t_lo {
-            y.copy_from_slice(&self.y_prev);
-            return Ok(());
-        }
-        let h = t_hi - t_lo;
-        let s = (t - t_lo) / h;
-        let s2 = s * s;
-        let s3 = s2 * s;
-        // Hermite basis: values at both ends, slopes (times h) at both ends.
-        let b_y0 = 2.0 * s3 - 3.0 * s2 + 1.0;
-        let b_y1 = 1.0 - b_y0;
-        let b_f0 = h * (s3 - 2.0 * s2 + s);
-        let b_f1 = h * (s3 - s2);
-        let f1 = if self.end_in_f { &self.f } else { &self.f_end };
-        let n = y.len();
-        let (y0, y1, f0, f1) = (&self.y_prev[..n], &self.y[..n], &self.f_prev[..n], &f1[..n]);
-        for (i, o) in y.iter_mut().enumerate() {
-            *o = b_y0 * y0[i] + b_y1 * y1[i] + b_f0 * f0[i] + b_f1 * f1[i];
-        }
-        Ok(())
-    }
-
-    /// Fails unless initialised for a system of `system`'s dimension.
-    fn check_ready<S: OdeSystem + ?Sized>(&self, system: &S) -> Result<(), OdeError> {
-        if !self.initialised {
-            return Err(OdeError::NotInitialised);
-        }
-        if system.dim() != self.y.len() {
-            return Err(OdeError::StateLength {
-                expected: self.y.len(),
-                got: system.dim(),
-            });
-        }
-        Ok(())
-    }
-
     /// Evaluates `f` at the current state on the right branch.
     fn refresh_derivative<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
         self.f_valid = false;
@@ -342,15 +232,82 @@ impl Rk4 {
     }
 }
 
-impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
+impl IntegratorCore for Rk4 {
+    /// The method's short name, `"rk4"` ([`IntegratorCore::name`]).
     fn name(&self) -> &'static str {
-        Rk4::name(self)
+        "rk4"
     }
 
+    /// The configuration this integrator was built with
+    /// ([`IntegratorCore::options`]).
     fn options(&self) -> &Options {
-        Rk4::options(self)
+        &self.options
     }
 
+    /// The current time \[s\] ([`IntegratorCore::time`]).
+    fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The current state ([`IntegratorCore::state`]).
+    fn state(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
+    /// strictly increasing; those at or before the current time are ignored.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.stop_times = StopTimes::new(times)?;
+        Ok(())
+    }
+
+    /// Whether [`interpolate`](Self::interpolate) is the method's own dense
+    /// output ([`IntegratorCore::has_dense_output`]): `false`.
+    fn has_dense_output(&self) -> bool {
+        false
+    }
+
+    /// The work done since `init` ([`IntegratorCore::statistics`]).
+    fn statistics(&self) -> Statistics {
+        self.stats
+    }
+
+    /// Cubic Hermite interpolation over the last step (see the
+    /// [crate documentation](crate) for its accuracy). At the ends of the
+    /// step it returns the stored states bitwise.
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
+    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        check_buffer(self.initialised, self.y.len(), y.len())?;
+        let (t_lo, t_hi) = (self.t_prev, self.t);
+        if interpolation_end(t, (t_lo, &self.y_prev), (t_hi, &self.y), y)? {
+            return Ok(());
+        }
+        let h = t_hi - t_lo;
+        let s = (t - t_lo) / h;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        // Hermite basis: values at both ends, slopes (times h) at both ends.
+        let b_y0 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let b_y1 = 1.0 - b_y0;
+        let b_f0 = h * (s3 - 2.0 * s2 + s);
+        let b_f1 = h * (s3 - s2);
+        let f1 = if self.end_in_f { &self.f } else { &self.f_end };
+        let n = y.len();
+        let (y0, y1, f0, f1) = (&self.y_prev[..n], &self.y[..n], &self.f_prev[..n], &f1[..n]);
+        for (i, o) in y.iter_mut().enumerate() {
+            *o = b_y0 * y0[i] + b_y1 * y1[i] + b_f0 * f0[i] + b_f1 * f1[i];
+        }
+        Ok(())
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.initialised = false;
         check_initial_condition(system, &self.options, t0, y0)?;
@@ -388,37 +345,23 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
         Ok(())
     }
 
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        Rk4::set_stop_times(self, times)
-    }
-
     /// One RK4 step of [`Options::fixed_step`], shortened to land on
     /// `t_limit` or the next stop time. A `t_limit` equal to the current
     /// time takes no step and returns a zero-length [`Step`] with
     /// [`Landing::Limit`].
     ///
     /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`] if `system`
-    /// has another dimension than at `init`, [`OdeError::EndBeforeStart`],
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`] if
+    /// `system` has another dimension than at `init`, [`OdeError::EndBeforeStart`],
     /// [`OdeError::StepBudgetExceeded`], [`OdeError::StepSizeTooSmall`] if
     /// the step no longer advances the time (below its round-off), or
     /// [`OdeError::RhsFailed`] naming the start of the step.
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        self.check_ready(system)?;
+        check_ready(self.initialised, self.y.len(), system)?;
         let t = self.t;
-        if t_limit.is_nan() || t_limit < t {
-            return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
-        }
-        if t_limit == t {
-            return Ok(Step {
-                t_start: t,
-                t_end: t,
-                landing: Landing::Limit,
-            });
-        }
-        let max_steps = self.options.max_steps;
-        if self.stats.steps + self.stats.rejected_steps >= max_steps {
-            return Err(OdeError::StepBudgetExceeded { t, max_steps });
+        let attempts = self.stats.steps + self.stats.rejected_steps;
+        if let Some(step) = begin_step(t, t_limit, attempts, self.options.max_steps)? {
+            return Ok(step);
         }
         if !self.f_valid {
             self.refresh_derivative(system)?;
@@ -468,30 +411,14 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
         })
     }
 
-    fn time(&self) -> f64 {
-        Rk4::time(self)
-    }
-
-    fn state(&self) -> &[f64] {
-        Rk4::state(self)
-    }
-
-    fn has_dense_output(&self) -> bool {
-        Rk4::has_dense_output(self)
-    }
-
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        Rk4::interpolate(self, t, y)
-    }
-
     /// Re-evaluates `f` at the current state on the right branch, so that
     /// the next step starts as from a new initial condition.
     ///
     /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`],
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`],
     /// [`OdeError::RhsFailed`].
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        self.check_ready(system)?;
+        check_ready(self.initialised, self.y.len(), system)?;
         if self.end_in_f {
             // The interpolant keeps the old end slope.
             std::mem::swap(&mut self.f_end, &mut self.f);
@@ -499,9 +426,5 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
         }
         self.stats.restarts += 1;
         self.refresh_derivative(system)
-    }
-
-    fn statistics(&self) -> Statistics {
-        Rk4::statistics(self)
     }
 }

@@ -8,14 +8,12 @@
 // Test code: a failed unwrap or expect is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use common::{BREAKS, piecewise};
-use railwear_ode::{Integrator, Options};
+use railwear_ode::{Integrator, IntegratorCore, Options};
 use railwear_rk4::Rk4;
+use railwear_validation::fixtures::{BREAKS, piecewise};
 
 struct Counting;
 

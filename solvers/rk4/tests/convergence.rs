@@ -2,11 +2,10 @@
 // Test code: a failed unwrap or expect is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
-use common::{T_END, amplitudes, oscillator, relative_error, slope, two_dof};
-use railwear_ode::{Integrator, OdeSystem, Options};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 use railwear_rk4::Rk4;
+use railwear_validation::fixtures::{T_END, oscillator, two_dof};
+use railwear_validation::{amplitudes, relative_error, slope};
 
 /// Step counts over [0, T_END], all multiples of 20 so that the fixed grid
 /// passes through the 20 checkpoints. h = 1e-4 .. 1.25e-5: the largest has

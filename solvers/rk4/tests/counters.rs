@@ -5,11 +5,9 @@
 // Test code: a failed unwrap or expect is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
-use common::{BREAKS, T_END, oscillator, piecewise};
-use railwear_ode::{Integrator, Options, Statistics};
+use railwear_ode::{Integrator, IntegratorCore, Options, Statistics};
 use railwear_rk4::Rk4;
+use railwear_validation::fixtures::{BREAKS, T_END, oscillator, piecewise};
 
 fn counters(s: Statistics) -> (u64, u64, u64, u64) {
     (s.steps, s.rejected_steps, s.rhs_evaluations, s.restarts)

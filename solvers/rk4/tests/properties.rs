@@ -3,12 +3,10 @@
 // Test code: a failed unwrap or expect is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
-use common::piecewise;
 use proptest::prelude::*;
-use railwear_ode::{Integrator, Landing, Options};
+use railwear_ode::{Integrator, IntegratorCore, Landing, Options};
 use railwear_rk4::Rk4;
+use railwear_validation::fixtures::piecewise;
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]

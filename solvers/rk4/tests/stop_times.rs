@@ -3,11 +3,10 @@
 // Test code: a failed unwrap or expect is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-mod common;
-
-use common::{BREAKS, T_END, amplitudes, piecewise, relative_error, slope};
-use railwear_ode::{Integrator, Landing, Options};
+use railwear_ode::{Integrator, IntegratorCore, Landing, Options};
 use railwear_rk4::Rk4;
+use railwear_validation::fixtures::{BREAKS, T_END, piecewise};
+use railwear_validation::{amplitudes, relative_error, slope};
 
 /// Integrates the piecewise problem to T_END with step `h`, optionally with
 /// the breaks as stop times; returns the times landed on as stop times, the
