@@ -1,4 +1,4 @@
-//! Benchmarks of the four integrators (issue 2, item 7).
+//! Benchmarks of the four integrators.
 //!
 //! One function per group, sharing the helpers above them:
 //!

@@ -1,4 +1,4 @@
-//! Speed sweep (issue 6): `cargo bench --bench speed_sweep`.
+//! Speed sweep: `cargo bench --bench speed_sweep`.
 //!
 //! E4's model (`paper-e4`) at 0.5 to 30 m/s over the same 7.5 m of track
 //! (duration `7.5 m / v`, outputs every millimetre, window kept at 5-7 m).

@@ -1,4 +1,4 @@
-//! Work-precision sweep on E3 and E4 (issue 6): `cargo bench --bench work_precision`.
+//! Work-precision sweep on E3 and E4: `cargo bench --bench work_precision`.
 //!
 //! For each experiment, each integrator runs over a grid of tolerances
 //! (adaptive methods) or steps (fixed-step methods); every run is a full

@@ -1,4 +1,4 @@
-//! Shared by the benches of issue 6 (`solvers`' group `paper_e4`,
+//! Shared by the work-precision and speed benches (`solvers`' group `paper_e4`,
 //! `work_precision`, `speed_sweep`): full runs of the paper's experiments,
 //! their reference, the error of the window max and mean of |w|, the search
 //! for settings that reach a target error, and diffsol's BDF on the same

@@ -1,4 +1,4 @@
-//! Group `paper_e4` (issue 6): one full E4 simulation per integrator, at
+//! Group `paper_e4`: one full E4 simulation per integrator, at
 //! settings that give the same accuracy.
 //!
 //! The scenario is `paper-e4` as built in (0.5 s, 7.5 m at 15 m/s, outputs

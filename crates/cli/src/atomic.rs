@@ -1,16 +1,15 @@
 //! Output that appears complete or not at all.
 //!
-//! Every file is written to a temporary name in its final directory
-//! (`.NAME.tmp-PID`) and renamed over the final name only once it is
-//! complete, so a reader never sees a half-written file and a failed run
-//! leaves the previous output (if any) untouched. Directories the command
-//! had to create are removed again if it fails.
+//! Every file goes through the one atomic writer,
+//! [`railwear_paper::atomic`] (temporary name, fsync, rename); this module
+//! adds the directories: those the command had to create are removed again
+//! if it fails.
 
-use std::fs::{self, File};
-use std::io::{self, BufWriter, Write};
+use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+pub use railwear_paper::AtomicFile;
 
 /// The directories created for an output, removed again on drop unless
 /// [`keep`](Self::keep) is called.
@@ -75,91 +74,6 @@ impl Drop for CreatedDirs {
     }
 }
 
-/// A file written under a temporary name and renamed into place by
-/// [`commit`](Self::commit); dropped without commit, the temporary is removed.
-#[derive(Debug)]
-pub struct AtomicFile {
-    path: PathBuf,
-    temporary: PathBuf,
-    writer: Option<BufWriter<File>>,
-}
-
-impl AtomicFile {
-    /// Opens the temporary for `path` (`.NAME.tmp-PID` next to it).
-    ///
-    /// # Errors
-    /// When the temporary cannot be created.
-    pub fn create(path: &Path) -> Result<Self> {
-        let name = path
-            .file_name()
-            .with_context(|| format!("output path {} has no file name", path.display()))?;
-        let mut tmp_name = std::ffi::OsString::from(".");
-        tmp_name.push(name);
-        tmp_name.push(format!(".tmp-{}", std::process::id()));
-        let temporary = path.with_file_name(tmp_name);
-        let file = File::create(&temporary)
-            .with_context(|| format!("cannot create {}", temporary.display()))?;
-        Ok(Self {
-            path: path.to_path_buf(),
-            temporary,
-            writer: Some(BufWriter::with_capacity(1 << 16, file)),
-        })
-    }
-
-    /// The final path.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// The buffered writer to the temporary.
-    ///
-    /// # Errors
-    /// After [`finish`](Self::finish).
-    pub fn writer(&mut self) -> io::Result<&mut BufWriter<File>> {
-        self.writer
-            .as_mut()
-            .ok_or_else(|| io::Error::other("file already finished"))
-    }
-
-    /// Flushes the temporary and syncs it to disk, ready for [`commit`](Self::commit).
-    ///
-    /// # Errors
-    /// When the data cannot be written.
-    pub fn finish(&mut self) -> Result<()> {
-        if let Some(writer) = self.writer.take() {
-            let file = writer
-                .into_inner()
-                .map_err(|e| e.into_error())
-                .with_context(|| format!("cannot write {}", self.temporary.display()))?;
-            file.sync_all()
-                .with_context(|| format!("cannot write {}", self.temporary.display()))?;
-        }
-        Ok(())
-    }
-
-    /// Renames the finished temporary over the final path.
-    ///
-    /// # Errors
-    /// When it cannot be finished or renamed (the temporary is removed).
-    pub fn commit(mut self) -> Result<()> {
-        self.finish()?;
-        fs::rename(&self.temporary, &self.path)
-            .with_context(|| format!("cannot rename {} into place", self.temporary.display()))?;
-        // Renamed: nothing left to remove.
-        self.temporary = PathBuf::new();
-        Ok(())
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        self.writer = None;
-        if !self.temporary.as_os_str().is_empty() {
-            let _ = fs::remove_file(&self.temporary);
-        }
-    }
-}
-
 /// Writes `contents` to `path` atomically, creating missing parent directories.
 ///
 /// # Errors
@@ -167,11 +81,7 @@ impl Drop for AtomicFile {
 pub fn write_file(path: &Path, contents: &[u8]) -> Result<()> {
     let parent = path.parent().unwrap_or_else(|| Path::new(""));
     let dirs = CreatedDirs::create(parent)?;
-    let mut file = AtomicFile::create(path)?;
-    file.writer()?
-        .write_all(contents)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    file.commit()?;
+    railwear_paper::write_atomic(path, contents)?;
     dirs.keep();
     Ok(())
 }

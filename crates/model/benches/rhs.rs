@@ -1,4 +1,4 @@
-//! Cost of one right-hand side and one Jacobian of the paper preset (issue 6).
+//! Cost of one right-hand side and one Jacobian of the paper preset.
 //!
 //! `rhs_direct` sums the 255 harmonics directly at every call; `rhs_table`
 //! uses the tabulated irregularity over the first 10 m; `jacobian` is the

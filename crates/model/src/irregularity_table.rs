@@ -1,4 +1,4 @@
-//! A precomputed table of the harmonic rail irregularity (issue 6): `h(xi)`
+//! A precomputed table of the harmonic rail irregularity: `h(xi)`
 //! and `dh/dxi` in O(1) per call over a range `[xi_lo, xi_hi]`, to round-off
 //! of the direct sum [`Harmonics::eval_direct`], which stays the reference.
 //!
@@ -63,7 +63,7 @@ use crate::irregularity::Harmonics;
 
 /// Degree `D` of the polynomial on each interval (12 coefficients, 96
 /// bytes an interval). Measured against degrees 5, 7 and 9 for the paper's
-/// spectrum over 10 m (issue 6): degree 7 needs 6.5 times the intervals
+/// spectrum over 10 m: degree 7 needs 6.5 times the intervals
 /// (1.8 MB, about 5 times the build time) for a few ns less per evaluation.
 pub const DEGREE: usize = 11;
 
@@ -74,7 +74,7 @@ const _: () = assert!(DEGREE == 11);
 const NC: usize = DEGREE + 1;
 
 /// Target of the a-priori truncation bound, relative to the amplitude
-/// scales `a_h` and `a_d` (a factor 10 below the 1e-12 of issue 6, for the
+/// scales `a_h` and `a_d` (a factor 10 below the 1e-12 accuracy target, for the
 /// round-off of the sums and the recurrence).
 pub const DESIGN_TOLERANCE: f64 = 1e-13;
 
@@ -214,13 +214,6 @@ impl HarmonicTable {
     #[must_use]
     pub fn intervals(&self) -> usize {
         self.coefficients.len()
-    }
-
-    /// Heap memory of the table \[bytes\] (coefficients and harmonics).
-    #[must_use]
-    pub fn memory_bytes(&self) -> usize {
-        self.coefficients.len() * std::mem::size_of::<[f64; NC]>()
-            + 4 * self.harmonics.len() * std::mem::size_of::<f64>()
     }
 
     /// The a-priori bounds `(E_h, E_d)` on the truncation error of `h`
@@ -604,7 +597,7 @@ mod tests {
         out
     }
 
-    /// Issue 6: over the paper's spectrum (DB high level, 255 harmonics,
+    /// Over the paper's spectrum (DB high level, 255 harmonics,
     /// 0.01-10 m) and 10 m of track, the table agrees with the direct sum
     /// to 1e-12 of max|h| and of max|dh/dxi| over the samples (the
     /// requirement). Measured when written: about 5e-15 and 6e-14; the
@@ -704,7 +697,7 @@ mod tests {
         assert!(table.eval_table(1.0).is_some() && table.eval_table(3.0).is_some());
     }
 
-    /// Determinism (issue 6): tables built in any order, on any thread, are
+    /// Determinism: tables built in any order, on any thread, are
     /// identical and give bit-identical values.
     #[test]
     fn table_is_bit_identical_across_threads_and_build_order() {

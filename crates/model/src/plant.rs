@@ -461,15 +461,6 @@ impl Plant {
         }
     }
 
-    /// The inputs `h` \[m\], `dh/dt` [m/s], `dk_t` [N/m] at time `t` \[s\].
-    #[must_use]
-    pub fn inputs(&self, t: f64) -> [f64; 3] {
-        let xi = self.speed * t;
-        let (h, dh) = self.irregularity.eval(xi);
-        let seg = &self.segments[self.segment_at(t, Branch::Right)];
-        [h, self.speed * dh, seg.stiffness_at(xi).0]
-    }
-
     /// Evaluates every intermediate quantity at `(t, y)` with the given
     /// share of the excitation.
     #[inline]
@@ -806,7 +797,7 @@ impl Plant {
     }
 }
 
-// Issue 6: the tabulated irregularity. Kept in its own block so that it
+// The tabulated irregularity. Kept in its own block so that it
 // stays clear of the physics above.
 impl Plant {
     /// The plant with its irregularity tabulated over `[xi_lo, xi_hi]` \[m\]

@@ -1,4 +1,4 @@
-//! The plant with a tabulated irregularity (issue 6) against the plant
+//! The plant with a tabulated irregularity against the plant
 //! summing the harmonics directly.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic

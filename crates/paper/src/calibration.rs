@@ -182,46 +182,32 @@ pub enum CalibrationError {
     /// The optimiser rejected its settings.
     #[error(transparent)]
     Mcs(#[from] railwear_mcs::McsError),
-    /// A worker thread stopped without a result (a bug: it panicked).
-    #[error("a calibration worker thread panicked")]
-    Worker,
+    /// The worker threads could not be set up, or a result is missing.
+    #[error("calibration workers: {0}")]
+    Worker(String),
 }
 
-/// The number of worker threads for `threads` (0: one per available core).
-fn worker_count(threads: usize) -> usize {
-    if threads > 0 {
-        threads
-    } else {
-        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
-    }
-}
-
-/// `f` of every item, on up to `threads` threads (0: one per core), in the
-/// items' order. Each item is evaluated alone and the results are put back
-/// in order, so the result does not depend on the thread count. `None` if a
-/// worker panicked.
-fn parallel_map<T: Sync, R: Send>(
+/// `f` of every item, on a rayon pool of `threads` threads (0: one per
+/// core), in the items' order. Each item is evaluated alone and rayon's
+/// indexed `collect` puts the results back in order, so the result does not
+/// depend on the thread count.
+///
+/// # Errors
+/// [`CalibrationError::Worker`] if the pool cannot be built.
+fn evaluate_in_parallel<T: Sync, R: Send>(
     items: &[T],
     threads: usize,
-    f: impl Fn(&T) -> R + Sync,
-) -> Option<Vec<R>> {
-    let workers = worker_count(threads).min(items.len()).max(1);
-    if workers == 1 {
-        return Some(items.iter().map(f).collect());
+    f: impl Fn(&T) -> R + Sync + Send,
+) -> Result<Vec<R>, CalibrationError> {
+    use rayon::prelude::*;
+    if threads == 1 || items.len() <= 1 {
+        return Ok(items.iter().map(f).collect());
     }
-    let chunk = items.len().div_ceil(workers);
-    let f = &f;
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = items
-            .chunks(chunk)
-            .map(|part| scope.spawn(move || part.iter().map(f).collect::<Vec<R>>()))
-            .collect();
-        let mut out = Vec::with_capacity(items.len());
-        for h in handles {
-            out.extend(h.join().ok()?);
-        }
-        Some(out)
-    })
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CalibrationError::Worker(e.to_string()))?;
+    Ok(pool.install(|| items.par_iter().map(f).collect()))
 }
 
 fn mode<'a>(
@@ -499,7 +485,8 @@ pub fn with_seed(family: &Family, seed: u64) -> Family {
 /// thread count.
 ///
 /// # Errors
-/// As [`margins`], or [`CalibrationError::Worker`].
+/// As [`margins`], or [`CalibrationError::Worker`] if the worker threads
+/// cannot be set up.
 pub fn worst_margins(
     family: &Family,
     run: &RunSpec,
@@ -511,10 +498,9 @@ pub fn worst_margins(
     if seeds.is_empty() {
         return Ok(margins_on(family, run, e7_budget, side_by_side)?);
     }
-    let per_seed = parallel_map(seeds, threads, |&seed| {
+    let per_seed = evaluate_in_parallel(seeds, threads, |&seed| {
         margins_on(&with_seed(family, seed), run, e7_budget, side_by_side)
-    })
-    .ok_or(CalibrationError::Worker)?;
+    })?;
     let mut worst: Option<Margins> = None;
     for m in per_seed {
         let m = m?;
@@ -750,10 +736,9 @@ pub fn sensitivity(
         values.push(value);
     }
     let side_by_side = threads != 1;
-    let results = parallel_map(&moved, threads, |(_, f)| {
+    let results = evaluate_in_parallel(&moved, threads, |(_, f)| {
         margins_on(f, run, e7_budget, side_by_side)
-    })
-    .ok_or(CalibrationError::Worker)?;
+    })?;
     let mut results = moved
         .iter()
         .zip(results)
@@ -761,7 +746,7 @@ pub fn sensitivity(
     let mut next = || {
         results
             .next()
-            .ok_or(CalibrationError::Worker)?
+            .ok_or_else(|| CalibrationError::Worker("a sensitivity run is missing".to_string()))?
             .map_err(CalibrationError::from)
     };
     let base = next()?.1;

@@ -5,12 +5,14 @@
 //! claims C1 to C6 measured and checked, the figures, the report, and the
 //! calibration of the estimated parameters.
 
+pub mod atomic;
 pub mod calibration;
 pub mod claims;
 mod experiments;
 pub mod figures;
 mod report;
 
+pub use atomic::{AtomicFile, write_atomic};
 pub use claims::{Claim, ClaimResult, claims, evaluate};
 pub use experiments::{ExperimentOptions, Experiments, run_family};
-pub use report::{ReproduceError, Reproduction, reproduce, write_atomic};
+pub use report::{ReproduceError, Reproduction, reproduce};

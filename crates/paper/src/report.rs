@@ -33,26 +33,6 @@ pub enum ReproduceError {
     },
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder.
-///
-/// # Errors
-/// [`ReproduceError::Io`] naming the file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReproduceError> {
-    let io = |e: std::io::Error| ReproduceError::Io {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let name = path
-        .file_name()
-        .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
-    })
-}
-
 fn csv(header: &[&str], columns: &[&[f64]]) -> String {
     let mut s = header.join(",");
     s.push('\n');
@@ -92,7 +72,10 @@ impl Writer<'_> {
                 message: e.to_string(),
             })?;
         }
-        write_atomic(&path, bytes)?;
+        crate::atomic::write_atomic(&path, bytes).map_err(|e| ReproduceError::Io {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
         self.files.push(rel.to_string());
         Ok(())
     }

@@ -41,7 +41,11 @@ impl AbsTol {
 ///     .with_max_step(1e-3);
 /// assert!(options.validate(2).is_ok());
 /// ```
+///
+/// Deserialising refuses unknown fields, so a misspelt option in a
+/// configuration file is an error instead of a silent default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[non_exhaustive]
 pub struct Options {
     /// Relative tolerance (dimensionless, > 0; default 1e-6).
@@ -231,4 +235,22 @@ pub fn wrms_norm(v: &[f64], weights: &[f64]) -> f64 {
         .map(|(vi, wi)| (vi * wi) * (vi * wi))
         .sum();
     (sum / v.len() as f64).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// A misspelt field (`rtoll`) is refused, naming it, rather than being
+    /// dropped while `rtol` silently keeps its default.
+    #[test]
+    fn misspelt_option_is_refused_when_deserialising() {
+        let good = serde_json::to_string(&Options::default().with_rtol(1e-8)).unwrap();
+        let back: Options = serde_json::from_str(&good).unwrap();
+        assert_eq!(back.rtol, 1e-8);
+        let bad = good.replacen("\"rtol\"", "\"rtoll\"", 1);
+        let err = serde_json::from_str::<Options>(&bad).unwrap_err();
+        assert!(err.to_string().contains("rtoll"), "{err}");
+    }
 }

@@ -5,9 +5,14 @@ use crate::{Branch, OdeSystem, Options, RhsError, eval_rhs, wrms_norm};
 /// Hairer, Norsett & Wanner's starting step (Solving ODEs I, II.4, algorithm
 /// "hinit"): from `d0 = ||y0||`, `d1 = ||f(t0, y0)||` and the second
 /// difference quotient after an explicit Euler step of `h0 = 0.01 d0/d1`,
-/// `h1 = (0.01 / max(d1, d2))^(1/order)`, and the result `min(100 h0, h1)`,
-/// capped by `max_step` and the distance to `t_end`. Norms are the weighted
-/// RMS norms of [`Options::error_weights`].
+/// `h1 = (0.01 / max(d1, d2))^(1/(order+1))`, and the result
+/// `min(100 h0, h1)`, capped by `max_step` and the distance to `t_end`.
+/// Norms are the weighted RMS norms of [`Options::error_weights`].
+///
+/// `order` is the order of the method's local error estimate, so the local
+/// error scales as `h^(order+1)`: Hairer's `hinit` takes that exponent as
+/// its `IORD` (5 for DOPRI5, whose embedded estimate is of order 4, so
+/// Dormand-Prince passes `order` = 4; implicit Euler passes 1).
 ///
 /// `f0` is `f(t0, y0)`; `scratch_y` and `scratch_f` are workspaces of length
 /// `n`. Returns the step and the number of right-hand side evaluations used.
