@@ -67,3 +67,17 @@ impl OdeSystem for FailsAfter {
         Ok(())
     }
 }
+
+/// Hides a system's analytic Jacobian, so an integrator falls back to its
+/// finite differences (for checking that both paths agree).
+#[derive(Debug, Clone)]
+pub struct WithoutJacobian<S>(pub S);
+
+impl<S: OdeSystem> OdeSystem for WithoutJacobian<S> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        self.0.rhs(t, y, dydt)
+    }
+}

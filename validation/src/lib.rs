@@ -20,9 +20,11 @@ mod piecewise;
 mod stiff;
 mod torsion;
 
-pub use faulty::{Empty, FailsAfter, Failure};
+pub use faulty::{Empty, FailsAfter, Failure, WithoutJacobian};
 pub use linear::{LinearSystem, LinearSystemError, TwoDofLinear};
-pub use measure::{amplitudes, relative_error, slope};
+pub use measure::{
+    ORDER_STEP_COUNTS, amplitudes, observed_order, relative_error, slope, worst_checkpoint_error,
+};
 pub use oscillator::ForcedOscillator;
 pub use piecewise::PiecewiseForcing;
 pub use stiff::{Rober, VanDerPol};

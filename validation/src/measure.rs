@@ -40,3 +40,53 @@ pub fn relative_error(y: &[f64], exact: &[f64], amplitude: &[f64]) -> f64 {
         .map(|((a, b), s)| (a - b).abs() / s)
         .fold(0.0, f64::max)
 }
+
+/// Step counts of the fixed-step order fits over [`T_END`](crate::fixtures::T_END),
+/// all multiples of 20 so that the fixed grid passes through the 20
+/// checkpoints: h = 1e-4 .. 1.25e-5 s. At the largest, h omega = 0.19 at
+/// 300 Hz (0.30 at the 2-dof's 480 Hz mode), past the pre-asymptotic range
+/// of RK4 and DOPRI5 and inside their stability intervals; at the smallest
+/// their errors (about 1e-8 and 1e-11 relative) are still above round-off.
+pub const ORDER_STEP_COUNTS: [usize; 7] = [200, 280, 400, 560, 800, 1120, 1600];
+
+/// Largest error relative to each component's amplitude over 20 equally
+/// spaced checkpoints in `[0, t_end]` \[s\] of a run of `integrator` (already
+/// configured, for example with a fixed step) from `y0` at 0: taking the
+/// maximum over time, rather than the error at one time, keeps a phase
+/// where the error happens to cancel from spoiling an order fit.
+///
+/// # Errors
+/// Whatever the integrator reports.
+pub fn worst_checkpoint_error<S, I>(
+    integrator: &mut I,
+    system: &S,
+    y0: &[f64],
+    exact: &dyn Fn(f64) -> Vec<f64>,
+    t_end: f64,
+) -> Result<f64, railwear_ode::OdeError>
+where
+    S: railwear_ode::OdeSystem + ?Sized,
+    I: railwear_ode::Integrator<S> + ?Sized,
+{
+    let amplitude = amplitudes(exact, t_end);
+    integrator.init(system, 0.0, y0)?;
+    let mut worst = 0.0f64;
+    for k in 1..=20 {
+        let t = t_end * f64::from(k) / 20.0;
+        integrator.advance_to(system, t)?;
+        worst = worst.max(relative_error(integrator.state(), &exact(t), &amplitude));
+    }
+    Ok(worst)
+}
+
+/// The observed order of convergence: the slope of `log(error(h))` against
+/// `log(h)` for `h = t_end / n` over [`ORDER_STEP_COUNTS`].
+pub fn observed_order(t_end: f64, mut error: impl FnMut(f64) -> f64) -> f64 {
+    let (mut log_h, mut log_e) = (Vec::new(), Vec::new());
+    for n in ORDER_STEP_COUNTS {
+        let h = t_end / n as f64;
+        log_h.push(h.ln());
+        log_e.push(error(h).ln());
+    }
+    slope(&log_h, &log_e)
+}

@@ -13,47 +13,22 @@
 
 mod common;
 
-use common::{T_END, amplitudes, free_run_errors, oscillator, relative_error, slope, two_dof};
+use common::{T_END, amplitudes, free_run_errors, oscillator, slope, two_dof};
 use railwear_dopri5::Dopri5;
 use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
+use railwear_validation::worst_checkpoint_error;
 
-/// h = T_END / n = 1e-4 .. 1.25e-5. At the largest, h omega = 0.19 (300 Hz)
-/// and 0.30 (the 2-dof's 480 Hz mode), inside the asymptotic range (the
-/// local slopes measured there are within 0.2 of 5); at the smallest the
-/// error is ~1e-11 relative, still 20 times above the round-off floor
-/// (measured: 6e-13 relative at h = 3e-6, where the error stops falling).
-const STEP_COUNTS: [usize; 7] = [200, 280, 400, 560, 800, 1120, 1600];
-
-/// Largest error relative to the amplitudes over 20 checkpoints (the fixed
-/// grid passes through them): the maximum over time keeps a phase where the
-/// error happens to cancel from spoiling the fit.
-fn fixed_step_error<S: OdeSystem>(
-    system: &S,
-    y0: &[f64],
-    exact: &dyn Fn(f64) -> Vec<f64>,
-    h: f64,
-) -> f64 {
-    let amplitude = amplitudes(exact, T_END);
-    let mut dp = Dopri5::new(Options::default().with_fixed_step(h));
-    dp.init(system, 0.0, y0).unwrap();
-    let mut worst = 0.0f64;
-    for k in 1..=20 {
-        let t = T_END * f64::from(k) / 20.0;
-        dp.advance_to(system, t).unwrap();
-        worst = worst.max(relative_error(dp.state(), &exact(t), &amplitude));
-    }
-    assert_eq!(dp.statistics().rejected_steps, 0);
-    worst
-}
-
+/// The fixed-step order over `railwear_validation::ORDER_STEP_COUNTS`; at
+/// the smallest step the error is ~1e-11 relative, still 20 times above the
+/// round-off floor (measured: 6e-13 relative at h = 3e-6, where the error
+/// stops falling). Every step is accepted (no error control).
 fn fixed_step_order<S: OdeSystem>(system: &S, y0: &[f64], exact: &dyn Fn(f64) -> Vec<f64>) -> f64 {
-    let (mut log_h, mut log_e) = (Vec::new(), Vec::new());
-    for n in STEP_COUNTS {
-        let h = T_END / n as f64;
-        log_h.push(h.ln());
-        log_e.push(fixed_step_error(system, y0, exact, h).ln());
-    }
-    slope(&log_h, &log_e)
+    railwear_validation::observed_order(T_END, |h| {
+        let mut dp = Dopri5::new(Options::default().with_fixed_step(h));
+        let e = worst_checkpoint_error(&mut dp, system, y0, exact, T_END).unwrap();
+        assert_eq!(dp.statistics().rejected_steps, 0);
+        e
+    })
 }
 
 /// Measured 4.97. Within 0.2 of 5 (the brief's tolerance).

@@ -16,6 +16,7 @@ use railwear_implicit_euler::ImplicitEuler;
 use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError};
 use railwear_validation::{
     ForcedOscillator, LinearSystem, PiecewiseForcing, Rober, TorsionalCreep, VanDerPol,
+    WithoutJacobian,
 };
 
 struct Counting;
@@ -73,17 +74,6 @@ fn allocations_while_stepping<S: OdeSystem>(
     ie.advance_to(system, t_end).unwrap();
     let after = allocations();
     (after - before, ie.statistics().steps)
-}
-
-struct WithoutJacobian<S>(S);
-
-impl<S: OdeSystem> OdeSystem for WithoutJacobian<S> {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
-        self.0.rhs(t, y, dydt)
-    }
 }
 
 /// `y' = -100 y` reporting a zero Jacobian: Newton fails repeatedly.

@@ -9,8 +9,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError, Statistics};
-use railwear_validation::{ForcedOscillator, Rober, TorsionalCreep};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, Statistics};
+use railwear_validation::{ForcedOscillator, Rober, TorsionalCreep, WithoutJacobian};
 
 /// `(steps, rejected, rhs, jacobian rhs, jacobians, LU, Newton iterations,
 /// Newton failures, restarts)`.
@@ -35,17 +35,6 @@ fn run<S: OdeSystem>(system: &S, options: Options, y0: &[f64], t_end: f64) -> St
     ie.init(system, 0.0, y0).unwrap();
     ie.advance_to(system, t_end).unwrap();
     ie.statistics()
-}
-
-struct WithoutJacobian<S>(S);
-
-impl<S: OdeSystem> OdeSystem for WithoutJacobian<S> {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
-        self.0.rhs(t, y, dydt)
-    }
 }
 
 /// ForcedOscillator, fixed h = 1e-5 to 1 ms (100 steps), analytic Jacobian.

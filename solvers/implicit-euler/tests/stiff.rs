@@ -5,21 +5,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, RhsError, Statistics};
-use railwear_validation::{Rober, TorsionalCreep, VanDerPol};
-
-/// Hides a system's analytic Jacobian, so the integrator falls back to
-/// finite differences.
-struct WithoutJacobian<S>(S);
-
-impl<S: OdeSystem> OdeSystem for WithoutJacobian<S> {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
-        self.0.rhs(t, y, dydt)
-    }
-}
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, Statistics};
+use railwear_validation::{Rober, TorsionalCreep, VanDerPol, WithoutJacobian};
 
 fn solve<S: OdeSystem>(
     system: &S,

@@ -5,46 +5,13 @@
 use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 use railwear_rk4::Rk4;
 use railwear_validation::fixtures::{T_END, oscillator, two_dof};
-use railwear_validation::{amplitudes, relative_error, slope};
-
-/// Step counts over [0, T_END], all multiples of 20 so that the fixed grid
-/// passes through the 20 checkpoints. h = 1e-4 .. 1.25e-5: the largest has
-/// h omega = 0.19 at 300 Hz (0.30 at the 2-dof's 480 Hz mode), well inside
-/// RK4's stability interval (|h omega| < 2.8) and past the pre-asymptotic
-/// range; at the smallest the error (~1e-8 relative) is still four decades
-/// above round-off (~1e-12 relative after 1600 steps).
-const STEP_COUNTS: [usize; 7] = [200, 280, 400, 560, 800, 1120, 1600];
-
-/// Largest error relative to each component's amplitude over 20 checkpoints
-/// in [0, T_END]: taking the maximum over time, rather than the error at one
-/// time, keeps a phase where the error happens to cancel from spoiling the fit.
-fn trajectory_error<S: OdeSystem>(
-    system: &S,
-    y0: &[f64],
-    exact: &dyn Fn(f64) -> Vec<f64>,
-    h: f64,
-) -> f64 {
-    let amplitude = amplitudes(exact, T_END);
-    let mut rk4 = Rk4::new(Options::default().with_fixed_step(h));
-    rk4.init(system, 0.0, y0).unwrap();
-    let mut worst = 0.0f64;
-    for k in 1..=20 {
-        let t = T_END * f64::from(k) / 20.0;
-        rk4.advance_to(system, t).unwrap();
-        worst = worst.max(relative_error(rk4.state(), &exact(t), &amplitude));
-    }
-    worst
-}
+use railwear_validation::{amplitudes, relative_error, worst_checkpoint_error};
 
 fn observed_order<S: OdeSystem>(system: &S, y0: &[f64], exact: &dyn Fn(f64) -> Vec<f64>) -> f64 {
-    let (mut log_h, mut log_e) = (Vec::new(), Vec::new());
-    for n in STEP_COUNTS {
-        let h = T_END / n as f64;
-        let e = trajectory_error(system, y0, exact, h);
-        log_h.push(h.ln());
-        log_e.push(e.ln());
-    }
-    slope(&log_h, &log_e)
+    railwear_validation::observed_order(T_END, |h| {
+        let mut rk4 = Rk4::new(Options::default().with_fixed_step(h));
+        worst_checkpoint_error(&mut rk4, system, y0, exact, T_END).unwrap()
+    })
 }
 
 /// Measured 3.99. Within 0.2 of 4, the brief's tolerance; the method's
@@ -77,10 +44,8 @@ fn hermite_interpolation_is_fourth_order() {
     let (o, y0) = oscillator();
     let exact = |t: f64| o.exact(t).to_vec();
     let amplitude = amplitudes(&exact, T_END);
-    let (mut log_h, mut log_e) = (Vec::new(), Vec::new());
     let mut y = [0.0; 2];
-    for n in STEP_COUNTS {
-        let h = T_END / n as f64;
+    let p = railwear_validation::observed_order(T_END, |h| {
         let mut rk4 = Rk4::new(Options::default().with_fixed_step(h));
         rk4.init(&o, 0.0, &y0).unwrap();
         let mut worst = 0.0f64;
@@ -90,10 +55,8 @@ fn hermite_interpolation_is_fourth_order() {
             rk4.interpolate(t_mid, &mut y).unwrap();
             worst = worst.max(relative_error(&y, &exact(t_mid), &amplitude));
         }
-        log_h.push(h.ln());
-        log_e.push(worst.ln());
-    }
-    let p = slope(&log_h, &log_e);
+        worst
+    });
     eprintln!("rk4 Hermite interpolation order at midpoints: {p:.3}");
     assert!((p - 4.0).abs() < 0.3, "observed interpolation order {p}");
 }
