@@ -11,10 +11,14 @@
 //! | [`Brusselator1d`] | band, sparse direct and Krylov solvers on 2 000 stiff states | none (solvers cross-checked); Hairer and Wanner II, BRUSS |
 //! | [`MovingCoupling`] | a Jacobian pattern that changes at stop times | matrix exponential per piece |
 //! | [`MassSpringChain`] | sparse Jacobians, colouring, lightly damped stiff spectra | analytic Jacobian |
+//! | [`Empty`], [`FailsAfter`] | refused or failing systems (integrator conformance) | typed errors |
 //! | [`TorsionalCreep`] | the benchmark stand-in for the plant's 300 Hz torsion | none (cross-checked) |
 
 mod chain;
+mod faulty;
+pub mod fixtures;
 mod linear;
+mod measure;
 mod oscillator;
 mod piecewise;
 mod sparse;
@@ -22,7 +26,11 @@ mod stiff;
 mod torsion;
 
 pub use chain::MassSpringChain;
+pub use faulty::{Empty, FailsAfter, Failure, WithoutJacobian};
 pub use linear::{LinearSystem, LinearSystemError, TwoDofLinear};
+pub use measure::{
+    ORDER_STEP_COUNTS, amplitudes, observed_order, relative_error, slope, worst_checkpoint_error,
+};
 pub use oscillator::ForcedOscillator;
 pub use piecewise::PiecewiseForcing;
 pub use sparse::{Brusselator1d, MovingCoupling};
