@@ -8,7 +8,7 @@ use railwear_model::flexible::{
     MAX_DENSE_JACOBIAN_STATES, MassModel, SleeperDevice, WheelPlacement,
 };
 use railwear_model::{ControllerSpec, Device, DeviceSpec, IrregularitySpec, ModeSpec, presets};
-use railwear_ode::{Integrator, OdeSystem, Options};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 use railwear_rk4::Rk4;
 
 /// TRACK.md's track, shortened to `bays` bays of `ne` elements.

@@ -9,6 +9,7 @@
 #![allow(clippy::unwrap_used)]
 
 use railwear_cvode::{Bandwidths, Cvode, CvodeLinearSolver, CvodeSettings, GmresPreconditioner};
+use railwear_ode::IntegratorCore;
 use railwear_ode::{Integrator, OdeSystem, Options, Statistics};
 use railwear_validation::{Brusselator1d, MovingCoupling};
 

@@ -16,6 +16,7 @@
 
 use nalgebra::DMatrix;
 use railwear_cvode::{Bandwidths, Cvode, CvodeLinearSolver, CvodeSettings, GmresPreconditioner};
+use railwear_ode::IntegratorCore;
 use railwear_ode::{AbsTol, Integrator, OdeError, OdeSystem, Options, RhsError, SparsityPattern};
 use railwear_validation::{
     Brusselator1d, LinearSystem, MovingCoupling, Rober, VanDerPol, max_abs_error, scaled_max_error,

@@ -7,8 +7,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use railwear_ode::{
-    Branch, Integrator, Landing, OdeError, OdeSystem, Options, RhsError, Statistics, Step,
-    StopTimes, check_initial_condition, clamp_step, eval_rhs, step_size,
+    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
+    Statistics, Step, StopTimes, check_initial_condition, clamp_step, eval_rhs, step_size,
 };
 
 use crate::linalg::{BuildError, Linear, LinearSolver, SetupError};
@@ -448,7 +448,7 @@ impl Radau5 {
     /// Evaluates the collocation polynomial of the last step at `t`.
     ///
     /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`],
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`],
     /// [`OdeError::InterpolationOutOfRange`].
     pub fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
         let ws = match (&self.ws, self.initialised) {
@@ -456,7 +456,7 @@ impl Radau5 {
             _ => return Err(OdeError::NotInitialised),
         };
         if y.len() != ws.n {
-            return Err(OdeError::StateLength {
+            return Err(OdeError::BufferLength {
                 expected: ws.n,
                 got: y.len(),
             });
@@ -549,7 +549,7 @@ impl Radau5 {
             _ => return Err(OdeError::NotInitialised),
         };
         if system.dim() != ws.n {
-            return Err(OdeError::StateLength {
+            return Err(OdeError::DimensionChanged {
                 expected: ws.n,
                 got: system.dim(),
             });
@@ -560,7 +560,7 @@ impl Radau5 {
     /// Declares a discontinuity at the current time; see [`Integrator::restart`].
     ///
     /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::StateLength`], a failing
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`], a failing
     /// right-hand side, a pattern that does not fit.
     pub fn restart_with<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
         self.check_ready(system)?;
@@ -1029,21 +1029,15 @@ fn setup_error(t: f64, e: SetupError) -> OdeError {
     }
 }
 
-impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
+impl IntegratorCore for Radau5 {
     fn name(&self) -> &'static str {
         Radau5::name(self)
     }
     fn options(&self) -> &Options {
         Radau5::options(self)
     }
-    fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        self.init_with(system, t0, y0)
-    }
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
         Radau5::set_stop_times(self, times)
-    }
-    fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        self.step_with(system, t_limit)
     }
     fn time(&self) -> f64 {
         Radau5::time(self)
@@ -1057,11 +1051,20 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
         Radau5::interpolate(self, t, y)
     }
-    fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        self.restart_with(system)
-    }
     fn statistics(&self) -> Statistics {
         Radau5::statistics(self)
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
+    fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
+        self.init_with(system, t0, y0)
+    }
+    fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
+        self.step_with(system, t_limit)
+    }
+    fn restart(&mut self, system: &S) -> Result<(), OdeError> {
+        self.restart_with(system)
     }
 }
 
