@@ -246,7 +246,9 @@ mod tests {
     /// dropped while `rtol` silently keeps its default.
     #[test]
     fn misspelt_option_is_refused_when_deserialising() {
-        let good = serde_json::to_string(&Options::default().with_rtol(1e-8)).unwrap();
+        // A finite maximum step: JSON has no infinity (the default writes as null).
+        let options = Options::default().with_rtol(1e-8).with_max_step(1.0);
+        let good = serde_json::to_string(&options).unwrap();
         let back: Options = serde_json::from_str(&good).unwrap();
         assert_eq!(back.rtol, 1e-8);
         let bad = good.replacen("\"rtol\"", "\"rtoll\"", 1);
