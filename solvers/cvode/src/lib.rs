@@ -13,7 +13,7 @@
 //!
 //! ```
 //! use railwear_cvode::Cvode;
-//! use railwear_ode::{Integrator, OdeSystem, Options, RhsError};
+//! use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError};
 //!
 //! /// Stiff decay towards cos(t): y' = -1000 (y - cos t).
 //! struct Relax;

@@ -6,7 +6,7 @@
 //!
 //! ```
 //! use railwear_implicit_euler::ImplicitEuler;
-//! use railwear_ode::{Integrator, Options};
+//! use railwear_ode::{Integrator, IntegratorCore, Options};
 //! use railwear_validation::Rober;
 //!
 //! // Robertson's stiff kinetics to t = 1e11 in adaptive mode.
