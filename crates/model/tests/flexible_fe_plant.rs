@@ -2,6 +2,7 @@
 //! moving contact's interpolation, the sparse Jacobian against finite
 //! differences, node crossings, and the moving constant load of TRACK.md 4.3.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 use proptest::prelude::*;
 use railwear_model::flexible::{
     BeamSection, EndCondition, FlexiblePlant, FlexibleTrackParams, FlexibleTrackSpec, Foundation,
@@ -216,7 +217,7 @@ proptest! {
         let mut rnd = || { r = r.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407); ((r >> 11) as f64 / (1u64 << 53) as f64) - 0.5 };
         let nt = plant.track_dofs();
         for k in 0..nt { y[k] += 2e-5 * rnd(); y[nt + k] += 1e-2 * rnd(); }
-        for k in 2 * nt..n { y[k] += 1e-3 * rnd(); }
+        for yk in &mut y[2 * nt..n] { *yk += 1e-3 * rnd(); }
         for s in plant.device_sleepers() {
             let i = plant.state_index(&format!("i_act[{s}]")).unwrap();
             y[i] = 0.3 + 0.4 * (rnd() + 0.5);
