@@ -12,8 +12,11 @@ def python_blocks(text: str) -> list[str]:
 
 
 def test_readme_python_example_runs_unchanged(capsys):
-    blocks = python_blocks((REPO / "README.md").read_text())
-    assert len(blocks) == 1, "the README has one Python example"
+    # The section on the Python package (the FMU section has an FMPy block of its own).
+    text = (REPO / "README.md").read_text()
+    section = text.split("### From Python", 1)[1].split("\n## ", 1)[0].split("\n### ", 1)[0]
+    blocks = python_blocks(section)
+    assert len(blocks) == 1, "the README's Python section has one example"
     exec(compile(blocks[0], "README.md", "exec"), {"__name__": "readme"})
     printed = capsys.readouterr().out.splitlines()
     assert printed[0].startswith("max |w| in 5-7 m: ")
