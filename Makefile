@@ -17,16 +17,22 @@ DEB_PACKAGES := libsundials-dev libclang-dev fonts-dejavu-core python3-venv valg
 # The tests' Python tools (requirements-dev.txt), in a virtual environment.
 VENV := .venv
 PYTHON := $(VENV)/bin/python
-# The C ABI and the FMU are built with the test profile (optimised, the
-# same artifacts as `cargo test`: one build serves both).
-CAPI_LIB := target/debug/librailwear_capi.so
+# One cargo build serves the whole test run: the FMU, the C ABI, the Python
+# extension, the command line and the examples are all taken from what
+# `cargo test --workspace --no-run` (the same units `cargo nextest run
+# --workspace` builds) wrote into target/debug. A cargo call that selects
+# other packages or targets resolves other features and rebuilds about fifty
+# crates, so the steps below run the built files instead of calling cargo.
+DEBUG := target/debug
+CAPI_LIB := $(DEBUG)/deps/librailwear_capi.so
+PYTHON_EXTENSION := $(DEBUG)/deps/lib_railwear.so
 
-.PHONY: deps test reproduce bench lint venv fmu fmu-test pytest
+.PHONY: deps test build-tests reproduce bench lint venv fmu fmu-test pytest python-install wheel
 
 deps:
 	@./scripts/install-deps.sh $(DEB_PACKAGES)
 
-test: deps fmu-test
+test: deps build-tests fmu-test
 	@if $(CARGO) nextest --version >/dev/null 2>&1; then \
 		$(CARGO) nextest run --workspace --no-fail-fast; \
 	else \
@@ -34,6 +40,11 @@ test: deps fmu-test
 	fi
 	$(CARGO) test --workspace --doc
 	@$(MAKE) --no-print-directory pytest
+
+# Every test binary, the libraries, the command line and the examples, in the
+# test profile (optimised).
+build-tests: deps
+	$(CARGO) test --workspace --no-run --quiet
 
 reproduce: deps
 	$(CARGO) run --release -p railwear-cli -- reproduce --out out/paper
@@ -54,10 +65,9 @@ $(VENV)/.installed: requirements-dev.txt | deps
 
 # railwear.fmu: modelDescription.xml, binaries/x86_64-linux/railwear.so
 # (the C ABI's library, which exports the FMI 3.0 functions), documentation.
-fmu: deps
-	$(CARGO) build -p railwear-capi --profile test --lib --example fmu_description
+fmu: build-tests
 	mkdir -p target/fmu
-	target/debug/examples/fmu_description target/fmu/modelDescription.xml
+	$(DEBUG)/examples/fmu_description target/fmu/modelDescription.xml
 	strip --strip-debug -o target/fmu/railwear.so $(CAPI_LIB)
 	python3 scripts/package-fmu.py target/fmu/modelDescription.xml target/fmu/railwear.so \
 		docs/embedding.md railwear.fmu
@@ -65,15 +75,26 @@ fmu: deps
 # FMPy validates the FMU and co-simulates it against the E4 run of
 # railwear_sim::run_plant (what `railwear simulate` runs).
 fmu-test: fmu venv
-	$(CARGO) run -q -p railwear-capi --profile test --example e4_reference -- target/fmu/e4-reference.csv
+	$(DEBUG)/examples/e4_reference target/fmu/e4-reference.csv
 	$(VENV)/bin/fmpy validate railwear.fmu
 	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/e4-reference.csv
 
-# The Python package: built by maturin into .venv (release: maturin's test
-# profile would build a test harness, not the module; the release build shares
-# target/ with `make reproduce`), then its tests, which compare it with the
-# command line that nextest has just built.
-pytest: deps venv
-	CARGO_TARGET_DIR="$(CURDIR)/target" VIRTUAL_ENV="$(CURDIR)/$(VENV)" \
-		PATH="$(CURDIR)/$(VENV)/bin:$$PATH" $(VENV)/bin/maturin develop --release --quiet
+# The Python package for the tests: the extension module that build-tests
+# compiled (test profile; .cargo/config.toml sets PYO3_BUILD_EXTENSION_MODULE
+# for every cargo call, so it is a proper extension that does not link
+# libpython) is put beside the package's Python sources, and a .pth file puts
+# python/ on the virtual environment's path: what `maturin develop` does,
+# without a second (release) build of every crate. `make wheel` builds the
+# wheel users install, with maturin.
+python-install: build-tests venv
+	cp $(PYTHON_EXTENSION) python/railwear/.tmp-_railwear.abi3.so
+	mv python/railwear/.tmp-_railwear.abi3.so python/railwear/_railwear.abi3.so
+	echo "$(CURDIR)/python" > "$$($(PYTHON) -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/railwear-dev.pth"
+
+# Then its tests, which compare it with the command line built by build-tests.
+pytest: python-install
 	CARGO_TARGET_DIR="$(CURDIR)/target" $(PYTHON) -m pytest -q python/tests
+
+# The release wheel of the Python package, into target/wheels/.
+wheel: venv
+	CARGO_TARGET_DIR="$(CURDIR)/target" $(VENV)/bin/maturin build --release

@@ -36,17 +36,19 @@ _BUILT = False
 
 
 def cargo_build() -> None:
-    """Builds the command line and the embedding example, once. With the
-    whole workspace's features, as `cargo nextest run --workspace` resolves
-    them, so that what nextest compiled is reused."""
+    """Builds the command line and the embedding example, once. In the test
+    profile this is `cargo test --workspace --no-run`, the very units that
+    `cargo nextest run --workspace` and `make build-tests` build, so it is a
+    no-op after them (a `cargo build` of only these targets would resolve
+    other features and rebuild about fifty crates)."""
     global _BUILT
     if not _BUILT:
-        subprocess.run(
-            [CARGO, "build", "--quiet", "--profile", PROFILE, "--workspace",
-             "--bin", "railwear", "--example", "embedding"],
-            cwd=REPO,
-            check=True,
-        )
+        if PROFILE == "test":
+            command = [CARGO, "test", "--quiet", "--workspace", "--no-run"]
+        else:
+            command = [CARGO, "build", "--quiet", "--profile", PROFILE, "--workspace",
+                       "--bin", "railwear", "--example", "embedding"]
+        subprocess.run(command, cwd=REPO, check=True)
         _BUILT = True
 
 
