@@ -33,6 +33,7 @@ mod params;
 mod receptance;
 mod reproduce;
 mod simulate;
+mod sweep;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -82,8 +83,44 @@ enum Command {
     Grow(GrowArgs),
     /// The linear growth model of a continuously supported track: growth rate per band.
     GrowthRate(GrowthRateArgs),
+    /// Run a study's cases (or shard I/N of them) on all cores: one JSON-lines record per
+    /// case in DIR, resumable; the case-ordered DIR/table.csv and DIR/summary.md at the end.
+    Sweep(SweepArgs),
+    /// Merge the shards of a study (directories of `railwear sweep --shard`) into
+    /// OUT/table.csv and OUT/summary.md, refusing missing or duplicated cases.
+    SweepMerge(SweepMergeArgs),
     /// List the built-in scenarios.
     Scenarios,
+}
+
+#[derive(Debug, Args)]
+struct SweepArgs {
+    /// The study file (TOML; `studies/` holds the shipped ones).
+    #[arg(long, value_name = "FILE")]
+    study: PathBuf,
+    /// Output directory; a rerun into it skips the cases already recorded.
+    #[arg(short, long, value_name = "DIR")]
+    out: PathBuf,
+    /// Only shard I of N (cases with id = I - 1 modulo N), such as a Slurm array task's.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Worker threads [default: one per core]; the records are the same for any number.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
+#[derive(Debug, Args)]
+struct SweepMergeArgs {
+    /// The shards' output directories.
+    #[arg(required = true, value_name = "DIR")]
+    dirs: Vec<PathBuf>,
+    /// Where table.csv and summary.md go.
+    #[arg(short, long, value_name = "OUT")]
+    out: PathBuf,
+    /// Leave out the cases not recorded yet instead of refusing them (a look at a
+    /// study still running; the summary says how many cases it covers).
+    #[arg(long)]
+    partial: bool,
 }
 
 /// Damping of the receptance.
@@ -386,6 +423,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
         }),
         Command::Grow(a) => grow::run(&a.scenario, &a.out, a.threads, a.passive_only),
         Command::GrowthRate(a) => grow::run_linear(&a.scenario, a.out.as_deref()),
+        Command::Sweep(a) => sweep::run(&a.study, &a.out, a.shard.as_deref(), a.threads),
+        Command::SweepMerge(a) => sweep::merge(&a.dirs, &a.out, a.partial),
         Command::Scenarios => list_scenarios(),
     }
 }
