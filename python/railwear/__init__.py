@@ -3,7 +3,8 @@
 Scenarios (``scenario``), simulation runs equal bit for bit to what
 ``railwear simulate`` writes (``simulate``), the plant stepped from Python
 with the device's current demand as an input (``Plant``, ``Run``), and the
-E7 optimisation of the semi-active track (``optimise``).
+E7 optimisation of the semi-active track (``optimise``), and studies over
+seeds and parameters run here or on a Dask cluster (``sweep``).
 
 Everything is SI: time [s], position along the track xi [m], forces [N],
 the abrasion rate w = -T eps [N], the wear number W [J/m], currents [A].
@@ -26,6 +27,7 @@ from railwear._railwear import (
     scenarios,
     simulate,
 )
+from railwear._sweep import sweep
 
 __all__ = [
     "InputError",
@@ -40,4 +42,5 @@ __all__ = [
     "scenario",
     "scenarios",
     "simulate",
+    "sweep",
 ]

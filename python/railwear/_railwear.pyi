@@ -156,3 +156,12 @@ class Run:
         monitor: int = 1,
     ) -> Simulation:
         """A sampled control loop: law(t, outputs) -> current [A] every period [s] until ``until`` [s]."""
+
+def sweep_cases(text: str) -> tuple[int, str]:
+    """The number of cases of the study ``text`` (TOML) and its digest."""
+def sweep_case(text: str, case: int) -> str:
+    """Case ``case`` of the study ``text``, evaluated with the GIL released: its record (one JSON line)."""
+def sweep_table(text: str, lines: list[str]) -> str:
+    """The case-ordered table (CSV) of the records ``lines``; refuses missing or duplicated cases."""
+def sweep_local(text: str, threads: int = 0) -> str:
+    """Every case of the study ``text`` on ``threads`` threads (0: one per core): the table (CSV)."""

@@ -3,7 +3,8 @@
 //! The `railwear` Python package's extension module, `railwear._railwear`:
 //! scenarios, simulation runs that give exactly what `railwear simulate`
 //! writes, the plant stepped from Python with the device's current demand
-//! as an input, and the E7 optimisation of `railwear optimise`.
+//! as an input, the E7 optimisation of `railwear optimise`, and the cases
+//! of a study (`railwear sweep`) for any executor, such as a Dask cluster.
 //!
 //! It is a thin layer over the public API of `railwear-sim` (scenarios,
 //! [`run_plant`](railwear_sim::run_plant), [`optimise_gain`](railwear_sim::optimise_gain)),
@@ -17,6 +18,7 @@ mod errors;
 mod scenario;
 mod simulate;
 mod stepping;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -32,6 +34,10 @@ fn _railwear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario::scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::optimise, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_cases, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_case, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_table, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_local, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
