@@ -61,7 +61,15 @@ fn shards_run_as_separate_processes_merge_to_the_local_table_byte_for_byte() {
     let dir = temp("shards");
     let study = test_study();
     let local = dir.join("local");
-    ok(&railwear(&["sweep", "--study", s(&study), "--out", s(&local), "--threads", "2"]));
+    ok(&railwear(&[
+        "sweep",
+        "--study",
+        s(&study),
+        "--out",
+        s(&local),
+        "--threads",
+        "2",
+    ]));
     let table = fs::read(local.join("table.csv")).unwrap();
     // 3 seeds x 2 track masses x 2 draws, plus the header.
     assert_eq!(String::from_utf8_lossy(&table).lines().count(), 13);
@@ -102,7 +110,13 @@ fn shards_run_as_separate_processes_merge_to_the_local_table_byte_for_byte() {
     );
 
     // Two shards only: case ids 2, 5, 8, 11 are missing, and the merge says so.
-    let out = railwear(&["sweep-merge", s(&shards[0]), s(&shards[1]), "--out", s(&dir.join("m2"))]);
+    let out = railwear(&[
+        "sweep-merge",
+        s(&shards[0]),
+        s(&shards[1]),
+        "--out",
+        s(&dir.join("m2")),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("cases without a record: 2, 5, 8, 11"), "{err}");
@@ -121,7 +135,13 @@ fn shards_run_as_separate_processes_merge_to_the_local_table_byte_for_byte() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("more than one record: 2, 5, 8, 11"), "{err}");
     // The local run's directory and a shard's together: every case twice or more.
-    let out = railwear(&["sweep-merge", s(&local), s(&shards[0]), "--out", s(&dir.join("m4"))]);
+    let out = railwear(&[
+        "sweep-merge",
+        s(&local),
+        s(&shards[0]),
+        "--out",
+        s(&dir.join("m4")),
+    ]);
     assert_eq!(out.status.code(), Some(2));
     fs::remove_dir_all(&dir).unwrap();
 }
@@ -146,13 +166,27 @@ fn a_killed_local_run_resumed_loses_and_duplicates_no_case() {
     let study = dir.join("kill.toml");
     fs::write(&study, KILL_STUDY).unwrap();
     let reference = dir.join("reference");
-    ok(&railwear(&["sweep", "--study", s(&study), "--out", s(&reference)]));
+    ok(&railwear(&[
+        "sweep",
+        "--study",
+        s(&study),
+        "--out",
+        s(&reference),
+    ]));
     let table = fs::read(reference.join("table.csv")).unwrap();
 
     let out = dir.join("killed");
     let records = out.join("records-1-of-1.jsonl");
     let mut child = Command::new(bin())
-        .args(["sweep", "--study", s(&study), "--out", s(&out), "--threads", "1"])
+        .args([
+            "sweep",
+            "--study",
+            s(&study),
+            "--out",
+            s(&out),
+            "--threads",
+            "1",
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -165,7 +199,10 @@ fn a_killed_local_run_resumed_loses_and_duplicates_no_case() {
             break;
         }
         assert!(start.elapsed() < Duration::from_secs(120), "no records");
-        assert!(child.try_wait().unwrap().is_none(), "finished before the kill");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before the kill"
+        );
         std::thread::sleep(Duration::from_millis(2));
     }
     child.kill().unwrap();
@@ -184,13 +221,23 @@ fn a_killed_local_run_resumed_loses_and_duplicates_no_case() {
     let rerun = railwear(&["sweep", "--study", s(&study), "--out", s(&out)]);
     ok(&rerun);
     let said = String::from_utf8_lossy(&rerun.stdout);
-    assert!(said.contains(&format!("{} already done", before.len())), "{said}");
-    assert!(said.contains("1 interrupted or repeated records dropped"), "{said}");
+    assert!(
+        said.contains(&format!("{} already done", before.len())),
+        "{said}"
+    );
+    assert!(
+        said.contains("1 interrupted or repeated records dropped"),
+        "{said}"
+    );
     let mut after = case_ids(&records);
     // The records written before the kill are kept as they were.
     assert_eq!(after[..before.len()], before[..]);
     after.sort_unstable();
-    assert_eq!(after, (0..40).collect::<Vec<u64>>(), "lost or duplicated cases");
+    assert_eq!(
+        after,
+        (0..40).collect::<Vec<u64>>(),
+        "lost or duplicated cases"
+    );
     assert_eq!(fs::read(out.join("table.csv")).unwrap(), table);
 
     // A third run has nothing to do and leaves everything as it is.
@@ -207,13 +254,29 @@ fn a_directory_of_another_study_is_refused_before_any_case_runs() {
     let study = dir.join("a.toml");
     fs::write(&study, KILL_STUDY).unwrap();
     let out = dir.join("out");
-    ok(&railwear(&["sweep", "--study", s(&test_study()), "--out", s(&out), "--shard", "3/3"]));
+    ok(&railwear(&[
+        "sweep",
+        "--study",
+        s(&test_study()),
+        "--out",
+        s(&out),
+        "--shard",
+        "3/3",
+    ]));
     let r = railwear(&["sweep", "--study", s(&study), "--out", s(&out)]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("another study"));
     assert!(!out.join("records-1-of-1.jsonl").exists());
     for bad in ["0/3", "4/3", "3", "a/b"] {
-        let r = railwear(&["sweep", "--study", s(&study), "--out", s(&out), "--shard", bad]);
+        let r = railwear(&[
+            "sweep",
+            "--study",
+            s(&study),
+            "--out",
+            s(&out),
+            "--shard",
+            bad,
+        ]);
         assert_eq!(r.status.code(), Some(2), "--shard {bad}");
         assert!(String::from_utf8_lossy(&r.stderr).contains("expected I/N"));
     }

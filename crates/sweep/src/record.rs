@@ -109,9 +109,7 @@ impl Record {
             s => Some(s.as_u64().ok_or_else(|| bad("seed is not an integer"))?),
         };
         let field = |obj: &Value, keys: &mut dyn Iterator<Item = &str>, what: &str| {
-            let map = obj
-                .as_object()
-                .ok_or_else(|| bad(&format!("no {what}")))?;
+            let map = obj.as_object().ok_or_else(|| bad(&format!("no {what}")))?;
             let mut out = Vec::new();
             for k in keys {
                 let x = map
@@ -150,7 +148,11 @@ impl Record {
 /// A double in the table: the shortest decimal that reads back to the same
 /// double (`inf`, `-inf`); empty for NaN (not evaluated).
 fn cell(x: f64) -> String {
-    if x.is_nan() { String::new() } else { format!("{x}") }
+    if x.is_nan() {
+        String::new()
+    } else {
+        format!("{x}")
+    }
 }
 
 /// The merged, case-ordered table (CSV): `case,seed,<parameters>,<quantities>,error`,
@@ -159,7 +161,7 @@ fn cell(x: f64) -> String {
 /// # Errors
 /// [`SweepError::Missing`] or [`SweepError::Duplicated`] (naming the cases).
 pub fn table(study: &Study, records: &[Record]) -> Result<String, SweepError> {
-    table_of(study, &in_case_order(study, records)?)
+    Ok(table_of(study, &in_case_order(study, records)?))
 }
 
 /// The table of the records given, in case order (each case at most once).
@@ -211,7 +213,10 @@ fn ids(v: &[usize]) -> String {
 ///
 /// # Errors
 /// [`SweepError::Missing`] or [`SweepError::Duplicated`].
-pub fn in_case_order<'a>(study: &Study, records: &'a [Record]) -> Result<Vec<&'a Record>, SweepError> {
+pub fn in_case_order<'a>(
+    study: &Study,
+    records: &'a [Record],
+) -> Result<Vec<&'a Record>, SweepError> {
     present_in_case_order(study, records, false)
 }
 

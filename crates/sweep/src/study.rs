@@ -1,11 +1,11 @@
 //! The study description (TOML), its expansion into cases, and the
 //! evaluation of one case.
 
-use rand_chacha::ChaCha8Rng;
-use rand_chacha::rand_core::{Rng, SeedableRng};
 use railwear_model::{IrregularitySpec, Plant};
 use railwear_paper::calibration::{self, Family, Margins};
 use railwear_sim::{RunSpec, Scenario, run_plant};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
 use crate::SweepError;
@@ -320,7 +320,9 @@ impl Study {
                 Scenario::custom("study", run.clone(), None, family.model.clone())
             });
             probe.run = run.clone();
-            probe.validate_run().map_err(|e| input("run", e.to_string()))?;
+            probe
+                .validate_run()
+                .map_err(|e| input("run", e.to_string()))?;
         }
         let valid: &[&str] = match file.evaluate.kind {
             Kind::Claims => &CLAIM_QUANTITIES,
@@ -333,7 +335,10 @@ impl Study {
             if !valid.contains(&r.as_str()) {
                 return Err(input(
                     "evaluate.record",
-                    format!("unknown quantity `{r}`: expected one of {}", valid.join(", ")),
+                    format!(
+                        "unknown quantity `{r}`: expected one of {}",
+                        valid.join(", ")
+                    ),
                 ));
             }
             if file.evaluate.record[..i].contains(r) {
@@ -404,7 +409,8 @@ impl Study {
                     "E7's device is not part of a simulated scenario: vary it in a claims study",
                 ));
             }
-            let current = calibration::get(&family, &v.key).map_err(|e| input(&key, e.to_string()))?;
+            let current =
+                calibration::get(&family, &v.key).map_err(|e| input(&key, e.to_string()))?;
             let given = usize::from(v.values.is_some())
                 + usize::from(v.grid.is_some())
                 + usize::from(v.uniform.is_some())
@@ -430,7 +436,10 @@ impl Study {
                 if g.points < 2 {
                     return Err(input(
                         &key,
-                        format!("grid.points = {} is out of range: expected at least 2", g.points),
+                        format!(
+                            "grid.points = {} is out of range: expected at least 2",
+                            g.points
+                        ),
                     ));
                 }
                 let n = (g.points - 1) as f64;
@@ -441,7 +450,10 @@ impl Study {
                 )
             } else if let Some([a, b]) = v.uniform {
                 if !(finite(&key, a)? < finite(&key, b)?) {
-                    return Err(input(&key, format!("uniform = [{a}, {b}]: expected lower < upper")));
+                    return Err(input(
+                        &key,
+                        format!("uniform = [{a}, {b}]: expected lower < upper"),
+                    ));
                 }
                 Axis::Uniform(a, b)
             } else if let Some([a, b]) = v.log_uniform {
@@ -470,7 +482,8 @@ impl Study {
             } else {
                 random = true;
                 let mut f = family.clone();
-                calibration::set(&mut f, &v.key, current).map_err(|e| input(&key, e.to_string()))?;
+                calibration::set(&mut f, &v.key, current)
+                    .map_err(|e| input(&key, e.to_string()))?;
             }
             axes.push(axis);
         }
@@ -655,8 +668,9 @@ impl Study {
         let record = &self.file.evaluate.record;
         match self.file.evaluate.kind {
             Kind::Claims => {
-                let m: Margins = calibration::margins(family, &self.run, self.file.evaluate.e7_budget)
-                    .map_err(|e| SweepError::Case(e.to_string()))?;
+                let m: Margins =
+                    calibration::margins(family, &self.run, self.file.evaluate.e7_budget)
+                        .map_err(|e| SweepError::Case(e.to_string()))?;
                 Ok(record
                     .iter()
                     .map(|r| match r.as_str() {
@@ -673,7 +687,8 @@ impl Study {
             }
             Kind::Simulate => {
                 let name = self.scenario.as_ref().map_or("study", |s| s.name.as_str());
-                let plant = Plant::new(&family.model).map_err(|e| SweepError::Case(e.to_string()))?;
+                let plant =
+                    Plant::new(&family.model).map_err(|e| SweepError::Case(e.to_string()))?;
                 let out = run_plant(name, &plant, &self.run, None)
                     .map_err(|e| SweepError::Case(e.to_string()))?;
                 let summary = serde_json::to_value(&out.summary)

@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 use railwear_sweep::{Record, Shard, Study, SweepError, table, table_of_lines};
 
 fn shipped(name: &str) -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../studies").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../studies")
+        .join(name);
     std::fs::read_to_string(p).unwrap()
 }
 
@@ -61,7 +63,10 @@ fn a_case_is_a_pure_function_of_the_study_and_its_id() {
     unique.dedup();
     assert_eq!(unique.len(), draws.len());
     // Case ids out of range are refused, not wrapped.
-    assert!(matches!(a.case(12), Err(SweepError::NoSuchCase { id: 12, cases: 12 })));
+    assert!(matches!(
+        a.case(12),
+        Err(SweepError::NoSuchCase { id: 12, cases: 12 })
+    ));
     // Another draw seed gives other draws.
     let c = Study::from_toml(&text.replace("seed = 7", "seed = 8")).unwrap();
     assert_ne!(c.digest(), a.digest());
@@ -94,7 +99,9 @@ fn a_record_reads_back_to_the_same_doubles_and_non_finite_values_survive() {
     }
     assert_eq!(back.error, r.error);
     // A record of another study is told apart from a corrupt one.
-    let other = r.to_line(&study).replace(study.digest(), "0000000000000000");
+    let other = r
+        .to_line(&study)
+        .replace(study.digest(), "0000000000000000");
     assert!(matches!(
         Record::from_line(&study, &other),
         Err(SweepError::OtherStudy { .. })
@@ -138,7 +145,10 @@ fn the_table_refuses_missing_and_duplicated_cases_by_id() {
         other => panic!("{other:?}"),
     }
     let lines: Vec<String> = all.iter().map(|r| r.to_line(&study)).collect();
-    assert_eq!(table_of_lines(&study, lines.iter().map(String::as_str)).unwrap(), t);
+    assert_eq!(
+        table_of_lines(&study, lines.iter().map(String::as_str)).unwrap(),
+        t
+    );
 }
 
 #[test]
@@ -197,12 +207,28 @@ fn the_table_is_the_same_for_any_thread_count() {
 fn bad_studies_name_the_offending_key() {
     let base = SMALL;
     for (from, to, key) in [
-        ("record = [\"c1\", \"c2\", \"c3\", \"c6\"]", "record = [\"c9\"]", "evaluate.record"),
-        ("record = [\"c1\", \"c2\", \"c3\", \"c6\"]", "record = [\"c5\"]", "evaluate.e7_budget"),
+        (
+            "record = [\"c1\", \"c2\", \"c3\", \"c6\"]",
+            "record = [\"c9\"]",
+            "evaluate.record",
+        ),
+        (
+            "record = [\"c1\", \"c2\", \"c3\", \"c6\"]",
+            "record = [\"c5\"]",
+            "evaluate.e7_budget",
+        ),
         ("family = \"paper\"", "family = \"nope\"", "base.family"),
         ("to = 6", "to = 0", "seeds"),
-        ("to = 6", "to = 6\n[[vary]]\nkey = \"track.mass\"\nrange = true", "draws"),
-        ("to = 6", "to = 6\n[[vary]]\nkey = \"track.nope\"\nvalues = [1.0]", "vary.track.nope"),
+        (
+            "to = 6",
+            "to = 6\n[[vary]]\nkey = \"track.mass\"\nrange = true",
+            "draws",
+        ),
+        (
+            "to = 6",
+            "to = 6\n[[vary]]\nkey = \"track.nope\"\nvalues = [1.0]",
+            "vary.track.nope",
+        ),
         (
             "to = 6",
             "to = 6\n[[vary]]\nkey = \"track.mass\"\ngrid = { from = 1.0, to = 2.0, points = 1 }",
