@@ -449,7 +449,7 @@ impl Study {
                         .collect(),
                 )
             } else if let Some([a, b]) = v.uniform {
-                if !(finite(&key, a)? < finite(&key, b)?) {
+                if finite(&key, a)? >= finite(&key, b)? {
                     return Err(input(
                         &key,
                         format!("uniform = [{a}, {b}]: expected lower < upper"),
@@ -457,7 +457,7 @@ impl Study {
                 }
                 Axis::Uniform(a, b)
             } else if let Some([a, b]) = v.log_uniform {
-                if !(finite(&key, a)? > 0.0 && a < finite(&key, b)?) {
+                if finite(&key, a)? <= 0.0 || a >= finite(&key, b)? {
                     return Err(input(
                         &key,
                         format!("log_uniform = [{a}, {b}]: expected 0 < lower < upper"),
