@@ -105,7 +105,7 @@ fn main() {
     for &v in speeds {
         let sc = scenario("paper-e4", Some(v));
         let plant = Plant::new(&sc.model).expect("the plant builds");
-        let lin = linearise(&plant);
+        let lin = linearise(&plant).expect("the plant linearises");
         let zeta = lin.mode("phi").map_or(f64::NAN, |m| m.damping_ratio);
         // The stiffness: the fastest decay rate of the linearisation.
         let fastest = lin.modes.iter().map(|m| -m.real).fold(0.0, f64::max);

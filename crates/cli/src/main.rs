@@ -113,7 +113,7 @@ struct ReceptanceArgs {
         long,
         value_name = "F0",
         default_value_t = 20.0,
-        allow_hyphen_values = true
+        allow_negative_numbers = true
     )]
     from: f64,
     /// Last frequency [Hz].
@@ -121,7 +121,7 @@ struct ReceptanceArgs {
         long,
         value_name = "F1",
         default_value_t = 3000.0,
-        allow_hyphen_values = true
+        allow_negative_numbers = true
     )]
     to: f64,
     /// Frequency step [Hz].
@@ -129,7 +129,7 @@ struct ReceptanceArgs {
         long,
         value_name = "DF",
         default_value_t = 2.0,
-        allow_hyphen_values = true
+        allow_negative_numbers = true
     )]
     step: f64,
     /// Damping model.
@@ -277,20 +277,20 @@ struct SimulateArgs {
     #[arg(long, value_name = "dense|band|klu|gmres", value_parser = parse_linear_solver)]
     linear_solver: Option<railwear_methods::LinearSolver>,
     /// Relative tolerance of the adaptive methods [-].
-    #[arg(long, value_name = "R", allow_hyphen_values = true)]
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
     rtol: Option<f64>,
     /// Absolute tolerance, one value for every state [state units]
     /// [default: rtol times each state's typical magnitude].
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
     atol: Option<f64>,
     /// Fixed step \[s\] (required for rk4; makes dopri5 and implicit-euler take fixed steps).
-    #[arg(long, value_name = "DT", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DT", allow_negative_numbers = true)]
     dt: Option<f64>,
     /// Spacing of the output samples along the track \[m\].
-    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     output_spacing: Option<f64>,
     /// Simulated time \[s\].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     duration: Option<f64>,
     /// Output directory (created if missing; timeseries.csv and summary.json
     /// in it are replaced atomically).

@@ -35,7 +35,9 @@ struct Document<'a> {
 pub fn run(name_or_path: &str, format: ModesFormat) -> Result<(), Failure> {
     let scenario = crate::load_scenario(name_or_path)?;
     let plant = crate::build_plant(&scenario, name_or_path)?;
-    let lin = linearise(&plant);
+    let lin = linearise(&plant).map_err(|e| {
+        Failure::input(anyhow::Error::new(e).context(format!("[model] of {name_or_path}")))
+    })?;
     let rows: Vec<Row<'_>> = lin
         .modes
         .iter()

@@ -70,9 +70,9 @@ pub fn run(scenario: &str, dir: &Path, evaluations: Option<usize>) -> Result<(),
         bar.set_position(n as u64);
     })
     .map_err(|e| match e {
-        railwear_sim::SimError::Optimiser(_) | railwear_sim::SimError::Run { .. } => {
-            Failure::input(e)
-        }
+        railwear_sim::SimError::Optimiser(_)
+        | railwear_sim::SimError::Run { .. }
+        | railwear_sim::SimError::Setting { .. } => Failure::input(e),
         other => Failure::run(other),
     })?;
     bar.finish_and_clear();

@@ -71,26 +71,9 @@ fn prepare(a: &SimulateArgs) -> Result<(Scenario, Plant), Failure> {
             "integrator `{method}` is not available in this build (built without the `cvode` feature)"
         )));
     }
-    if method.needs_fixed_step() && run.integrator.step.is_none() {
-        return Err(Failure::input(anyhow!(
-            "integrator `{method}` takes fixed steps: give the step with --dt <seconds>"
-        )));
-    }
-    if method == railwear_methods::Method::Cvode && run.integrator.step.is_some() {
-        return Err(Failure::input(anyhow!(
-            "integrator `cvode` always adapts its step: a fixed step (--dt or \
-             run.integrator.step) does not apply to it"
-        )));
-    }
-    if method != railwear_methods::Method::Cvode
-        && run.integrator.linear_solver != railwear_methods::LinearSolver::Dense
-    {
-        return Err(Failure::input(anyhow!(
-            "the linear solver `{}` (--linear-solver or run.integrator.linear_solver) \
-             applies to integrator `cvode` only, not `{method}`",
-            run.integrator.linear_solver
-        )));
-    }
+    // Options the method does not use (a fixed step with cvode, a linear
+    // solver with another method) are refused by `validate_run` below, in
+    // the same words as `params` and `optimise` use.
     if a.out.exists() && !a.out.is_dir() {
         return Err(Failure::input(anyhow!(
             "--out {} exists and is not a directory",

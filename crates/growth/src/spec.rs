@@ -106,6 +106,7 @@ pub enum InitialProfile {
 pub struct GrowthSpec {
     /// The test section `[x_a, x_b]` \[m\] (x_a >= run_in; at least 10
     /// sleeper bays on a sleepered track).
+    #[serde(deserialize_with = "section_exactly")]
     pub section: [f64; 2],
     /// Profile sample spacing dx \[m\] (default 1e-3; range 1e-4 to 1e-3).
     #[serde(default = "default_spacing")]
@@ -134,11 +135,21 @@ pub struct GrowthSpec {
     pub initial: InitialProfile,
     /// Wavelength range of the one-third-octave bands \[m\] (default
     /// `[0.01, 0.5]`; within `[4 dx, section length / 4]`).
-    #[serde(default = "default_bands")]
+    #[serde(default = "default_bands", deserialize_with = "bands_exactly")]
     pub bands: [f64; 2],
     /// The passages' integrator.
     #[serde(default)]
     pub integrator: PassageIntegrator,
+}
+
+/// `growth.section` as exactly two numbers.
+fn section_exactly<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    railwear_model::fixed::exactly(d, "growth.section", "[x_a, x_b] in m")
+}
+
+/// `growth.bands` as exactly two numbers.
+fn bands_exactly<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    railwear_model::fixed::exactly(d, "growth.bands", "[shortest, longest] wavelength in m")
 }
 
 fn default_spacing() -> f64 {

@@ -11,6 +11,13 @@ use crate::error::GrowthError;
 use crate::filter::FilterSpec;
 use crate::spec::{GrowthSpec, InitialProfile, PassageIntegrator, TrafficEntry, WearSpec};
 
+/// `semi_active.gain_bounds` as exactly two numbers when given.
+fn gain_bounds_exactly<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<[f64; 2]>, D::Error> {
+    railwear_model::fixed::exactly_optional(d, "semi_active.gain_bounds", "[lower, upper] in kg")
+}
+
 /// The semi-active track in the study: the device of MODEL.md section 6
 /// with acceleration feedback `F_des = k_opt ddz_t` on every track
 /// segment, its gain optimised by MCS for the lowest growth rate of the
@@ -26,7 +33,11 @@ pub struct SemiActiveSpec {
     /// Bounds of k_opt \[kg\] (default `[-k, k]` with
     /// `k = 1.25 b_max d / (2 pi v_min)`, beyond which the demand saturates
     /// for every frequency the slowest traffic meets).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "gain_bounds_exactly"
+    )]
     pub gain_bounds: Option<[f64; 2]>,
     /// Evaluation budget of MCS (default 16; range 3 to 500).
     #[serde(default = "default_evaluations")]
@@ -360,7 +371,7 @@ pub fn mechanisms(model: &ModelSpec, speed: f64) -> Result<Vec<Mechanism>, Growt
     let mut spec = model.clone();
     spec.speed = speed;
     let plant = Plant::new(&spec)?;
-    let lin = linearise(&plant);
+    let lin = linearise(&plant)?;
     let mut out = Vec::new();
     if let Some(m) = lin
         .modes

@@ -12,7 +12,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum ModelError {
     /// A number outside its valid range (NaN included).
-    #[error("`{key}` = {value} is out of range: expected {valid}")]
+    #[error("`{key}` = {} is out of range: expected {valid}", Readable(*value))]
     OutOfRange {
         /// Parameter path.
         key: String,
@@ -100,6 +100,17 @@ pub enum ModelError {
         /// Why it failed.
         reason: String,
     },
+    /// An iterative routine did not converge within its iteration cap.
+    #[error("{what} did not converge in {iterations} iterations: {hint}")]
+    NoConvergence {
+        /// The routine (the eigenvalues of the linearised plant, the
+        /// static equilibrium's Newton iteration).
+        what: &'static str,
+        /// Its iteration cap.
+        iterations: usize,
+        /// What to check in the parameters.
+        hint: &'static str,
+    },
     /// A slice of the wrong length was passed.
     #[error("{what} has length {got}, expected {expected}")]
     Length {
@@ -110,6 +121,23 @@ pub enum ModelError {
         /// Length given.
         got: usize,
     },
+}
+
+/// A number for an error message: as written for everyday magnitudes
+/// (`15`, `0.001`), in scientific notation for tiny and huge ones (`1e-300`
+/// rather than 300 digits), each the shortest that reads back the same.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Readable(pub f64);
+
+impl std::fmt::Display for Readable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || (1e-4..1e16).contains(&a) || !a.is_finite() {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
 }
 
 /// Checks that `value` is finite and strictly positive.

@@ -174,6 +174,11 @@ pub enum IrregularitySpec {
     },
 }
 
+/// Most harmonics of a spectrum (`irregularity.harmonics`; the paper uses
+/// 255): the harmonics and the run's table of them grow with the count,
+/// and 1e4 already resolve the 1 cm to 1 m band to 0.07 % in wavenumber.
+pub const MAX_HARMONICS: usize = 10_000;
+
 /// The realised harmonics: `h(xi) = sum_k A_k sin(Omega_k xi + theta_k)`.
 /// Exportable, so another program can rebuild exactly the same profile.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -206,11 +211,11 @@ impl Harmonics {
         scale: f64,
     ) -> Result<Self, ModelError> {
         psd.validate()?;
-        if harmonics == 0 {
+        if harmonics == 0 || harmonics > MAX_HARMONICS {
             return Err(ModelError::OutOfRange {
                 key: "irregularity.harmonics".into(),
-                value: 0.0,
-                valid: "an integer >= 1",
+                value: harmonics as f64,
+                valid: "an integer from 1 to 10000 (MAX_HARMONICS)",
             });
         }
         positive("irregularity.wavelength_min", wavelength_min)?;

@@ -15,7 +15,7 @@
 //! let plant = Plant::new(&presets::paper()).unwrap();
 //! assert_eq!(plant.state_names(), ["z_w", "dz_w", "z_t", "dz_t", "phi", "dphi"]);
 //! assert_eq!(plant.input_names(), ["h", "dh", "dk_t"]);
-//! let modes = railwear_model::linearise(&plant);
+//! let modes = railwear_model::linearise(&plant).unwrap();
 //! let torsion = modes.mode("phi").unwrap();
 //! assert!((torsion.frequency - 300.0).abs() < 6.0);
 //! ```
@@ -25,6 +25,7 @@ mod creep;
 mod device;
 mod energy;
 mod error;
+pub mod fixed;
 mod irregularity;
 pub mod irregularity_table;
 mod linear;
@@ -39,12 +40,17 @@ pub use contact::{Contact, ContactSpec, NormalForce, NormalLaw};
 pub use creep::{CreepForce, CreepLaw, CreepLawKind, CreepSpec, PolachParams};
 pub use device::{ControlInput, ControlLaw, ControllerSpec, CurrentDemand, Device, DeviceSpec};
 pub use energy::PowerTerms;
-pub use error::ModelError;
-pub use irregularity::{Harmonics, Irregularity, IrregularitySpec, Profile, Psd};
+pub use error::{ModelError, Readable};
+pub use irregularity::{Harmonics, Irregularity, IrregularitySpec, MAX_HARMONICS, Profile, Psd};
 pub use irregularity_table::HarmonicTable;
-pub use linear::{Eigenmode, Linearisation, WearLinearisation, linearise, wear_linearisation};
-pub use plant::{Plant, StateLayout, WearPoint};
+pub use linear::{
+    Eigenmode, Linearisation, MAX_EIGEN_ITERATIONS, WearLinearisation, eigenvalues, linearise,
+    wear_linearisation,
+};
+pub use plant::{MAX_NEWTON_ITERATIONS, Plant, StateLayout, WearPoint};
 pub use spec::ModelSpec;
 pub use track::flexible;
 pub use track::{Segment, SegmentSpec, Support, TrackSpec, validate_track};
-pub use wheelset::{Mode, ModeSpec, WheelsetSpec};
+pub use wheelset::{
+    MAX_MODE_DAMPING_RATE, MAX_MODE_FREQUENCY, MAX_PARTICIPATION, Mode, ModeSpec, WheelsetSpec,
+};

@@ -121,15 +121,19 @@ fn eigenvector(a: &DMatrix<Complex<f64>>, lambda: Complex<f64>) -> DVector<Compl
 /// inverse iteration each): unlike eigenvector energy shares, participation
 /// factors are not fooled by one-way coupling (the torsion follows the
 /// vertical motion through the creep force, but not the other way round).
-#[must_use]
-pub fn linearise(plant: &Plant) -> Linearisation {
+///
+/// # Errors
+/// [`ModelError::NoConvergence`](crate::ModelError::NoConvergence) when the
+/// static equilibrium or the eigenvalues (at most
+/// [`MAX_EIGEN_ITERATIONS`] QR sweeps) do not converge.
+pub fn linearise(plant: &Plant) -> Result<Linearisation, crate::ModelError> {
     let n = plant.layout().dim;
-    let state = plant.unexcited_equilibrium(0.0);
+    let state = plant.try_unexcited_equilibrium(0.0)?;
     let p = plant.point(0.0, &state, Branch::Right, Excitation::Off);
     let mut jacobian = vec![0.0; n * n];
     plant.jacobian_at(&p, &mut jacobian);
     let a = DMatrix::from_column_slice(n, n, &jacobian);
-    let eigen = a.complex_eigenvalues();
+    let eigen = eigenvalues(a.clone(), MAX_EIGEN_ITERATIONS)?;
     let dofs = degrees_of_freedom(plant);
     let ac: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
     let act = ac.transpose();
@@ -170,11 +174,40 @@ pub fn linearise(plant: &Plant) -> Linearisation {
         });
     }
     modes.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
-    Linearisation {
+    Ok(Linearisation {
         state,
         jacobian,
         modes,
+    })
+}
+
+/// Cap on the QR sweeps of the eigenvalue routine: an 8-state plant
+/// converges in a few dozen; a matrix with an infinite or NaN entry never
+/// does (nalgebra's own `complex_eigenvalues` loops forever on one).
+pub const MAX_EIGEN_ITERATIONS: usize = 10_000;
+
+/// The eigenvalues of `a` by a real Schur decomposition of at most
+/// `max_iterations` (>= 1) QR sweeps; a matrix with a non-finite entry is
+/// refused before any.
+///
+/// # Errors
+/// [`ModelError::NoConvergence`](crate::ModelError::NoConvergence) past the cap or for a
+/// non-finite matrix.
+pub fn eigenvalues(
+    a: DMatrix<f64>,
+    max_iterations: usize,
+) -> Result<DVector<Complex<f64>>, crate::ModelError> {
+    let failed = crate::ModelError::NoConvergence {
+        what: "the eigenvalues of the linearised plant",
+        iterations: max_iterations,
+        hint: "check that the model's stiffnesses, dampings and masses are of physical size",
+    };
+    if a.iter().any(|v| !v.is_finite()) || max_iterations == 0 {
+        return Err(failed);
     }
+    nalgebra::linalg::Schur::try_new(a, f64::EPSILON, max_iterations)
+        .map(|s| s.complex_eigenvalues())
+        .ok_or(failed)
 }
 
 /// The plant linearised about steady rolling on a smooth rail, with the
@@ -245,6 +278,8 @@ impl WearLinearisation {
 /// rail (see [`WearLinearisation`]).
 ///
 /// # Errors
+/// [`ModelError::NoConvergence`](crate::ModelError::NoConvergence) when the
+/// steady state does not converge;
 /// [`ModelError::Conflict`] for a plant that is not time-invariant: a
 /// segment on discrete sleepers with a stiffness variation, a semi-active
 /// device (its clipped law has no linearisation), or more than one
@@ -272,7 +307,7 @@ pub fn wear_linearisation(plant: &Plant) -> Result<WearLinearisation, crate::Mod
     }
     let l = plant.layout();
     let n = l.dim;
-    let state = plant.unexcited_equilibrium(0.0);
+    let state = plant.try_unexcited_equilibrium(0.0)?;
     let p = plant.point(0.0, &state, Branch::Right, Excitation::Off);
     let mut jacobian = vec![0.0; n * n];
     plant.jacobian_at(&p, &mut jacobian);

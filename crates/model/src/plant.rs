@@ -234,7 +234,7 @@ impl Plant {
             .find_map(|s| s.device.map(|d| d.time_constant))
             .unwrap_or(1.0);
         let boundary_times = segments.iter().skip(1).map(|s| s.t_start).collect();
-        Ok(Self {
+        Self {
             spec: spec.clone(),
             speed,
             radius,
@@ -256,7 +256,27 @@ impl Plant {
             current_demand: 0.0,
             relax_time,
             control_law: None,
-        })
+        }
+        .checked()
+    }
+
+    /// The derived quantities of an assembled plant checked as a whole:
+    /// the static equilibrium converges and the Jacobian there is finite
+    /// (each parameter may be in range while a combination overflows).
+    fn checked(self) -> Result<Self, ModelError> {
+        let n = self.layout.dim;
+        let y = self.try_unexcited_equilibrium(0.0)?;
+        let p = self.point(0.0, &y, Branch::Right, Excitation::Off);
+        let mut jac = vec![0.0; n * n];
+        self.jacobian_at(&p, &mut jac);
+        if let Some(i) = jac.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::OutOfRange {
+                key: format!("the equation of `{}`", self.state_names[i % n]),
+                value: jac[i],
+                valid: "finite coefficients: a stiffness, damping or mass that overflows together with the others",
+            });
+        }
+        Ok(self)
     }
 
     /// The spec the plant was built from.
@@ -591,6 +611,13 @@ impl Plant {
     }
 
     fn eval(&self, t: f64, y: &[f64], dydt: &mut [f64], branch: Branch) -> Result<(), RhsError> {
+        debug_assert!(
+            y.len() == self.layout.dim && dydt.len() == self.layout.dim,
+            "Plant::rhs: the state and its derivative need {} entries (the plant's dim), got {} and {}",
+            self.layout.dim,
+            y.len(),
+            dydt.len()
+        );
         let p = self.point(t, y, branch, Excitation::Full);
         self.derivatives(&p, y, dydt);
         Ok(())
@@ -769,16 +796,64 @@ impl Plant {
         self.static_state(t, Excitation::Off)
     }
 
+    /// [`equilibrium`](Self::equilibrium) with its Newton iteration checked.
+    ///
+    /// # Errors
+    /// [`ModelError::NoConvergence`] when the residual is not finite or not
+    /// small after [`MAX_NEWTON_ITERATIONS`] iterations.
+    pub fn try_equilibrium(&self, t: f64) -> Result<Vec<f64>, ModelError> {
+        self.try_static_state(t, Excitation::Frozen)
+    }
+
+    /// [`unexcited_equilibrium`](Self::unexcited_equilibrium) with its
+    /// Newton iteration checked.
+    ///
+    /// # Errors
+    /// As [`try_equilibrium`](Self::try_equilibrium).
+    pub fn try_unexcited_equilibrium(&self, t: f64) -> Result<Vec<f64>, ModelError> {
+        self.try_static_state(t, Excitation::Off)
+    }
+
     fn static_state(&self, t: f64, excitation: Excitation) -> Vec<f64> {
+        self.newton(t, excitation).0
+    }
+
+    fn try_static_state(&self, t: f64, excitation: Excitation) -> Result<Vec<f64>, ModelError> {
+        let (y, residual) = self.newton(t, excitation);
+        // The residual holds velocities and accelerations; the static load
+        // on the lightest mass is the acceleration scale it is judged by.
+        let lightest = self
+            .vertical
+            .iter()
+            .map(|m| m.mass)
+            .chain(self.segments.iter().map(|s| s.mass))
+            .fold(f64::INFINITY, f64::min);
+        let scale = 1.0 + self.load / lightest;
+        if y.iter().all(|v| v.is_finite()) && residual <= 1e-6 * scale {
+            Ok(y)
+        } else {
+            Err(ModelError::NoConvergence {
+                what: "the static equilibrium (Newton's method)",
+                iterations: MAX_NEWTON_ITERATIONS,
+                hint: "check that the stiffnesses, the load and the irregularity at the start \
+                       are of physical size",
+            })
+        }
+    }
+
+    /// Newton's method for the static state: the state and the norm of its
+    /// residual after at most [`MAX_NEWTON_ITERATIONS`] iterations.
+    fn newton(&self, t: f64, excitation: Excitation) -> (Vec<f64>, f64) {
         let n = self.layout.dim;
         let mut y = vec![0.0; n];
         let mut f = vec![0.0; n];
         let mut jac = vec![0.0; n * n];
-        for _ in 0..50 {
+        let mut norm = f64::INFINITY;
+        for iteration in 0..=MAX_NEWTON_ITERATIONS {
             let p = self.point(t, &y, Branch::Right, excitation);
             self.derivatives(&p, &y, &mut f);
-            let norm: f64 = f.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if norm < 1e-13 {
+            norm = f.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm < 1e-13 || !norm.is_finite() || iteration == MAX_NEWTON_ITERATIONS {
                 break;
             }
             self.jacobian_at(&p, &mut jac);
@@ -793,9 +868,13 @@ impl Plant {
                 None => break,
             }
         }
-        y
+        (y, norm)
     }
 }
+
+/// Cap on the Newton iterations of the static equilibrium (it converges
+/// in a handful from the zero state).
+pub const MAX_NEWTON_ITERATIONS: usize = 50;
 
 // The tabulated irregularity. Kept in its own block so that it
 // stays clear of the physics above.
@@ -858,6 +937,13 @@ fn find(names: &[String], name: &str, kind: &'static str) -> Result<usize, Model
         })
 }
 
+/// The right-hand side and Jacobian follow the
+/// [`OdeSystem`] contract: `y` and `dydt` have [`dim`](OdeSystem::dim)
+/// entries and `jac` `dim * dim`. A slice of another length is a caller's
+/// bug: debug builds stop with a message that says so, release builds index
+/// out of bounds (a panic) on a shorter slice and ignore the extra entries
+/// of a longer one. Code handling states of unknown length should use
+/// [`Plant::outputs`], which checks and returns [`ModelError::Length`].
 impl OdeSystem for Plant {
     fn dim(&self) -> usize {
         self.layout.dim

@@ -88,8 +88,25 @@ pub struct Mode {
     pub participation: f64,
 }
 
+/// Highest undamped natural frequency `sqrt(k/m) / (2 pi)` a wheelset mode
+/// may have \[Hz\]: past the 20 kHz of any wheel/rail vibration that
+/// matters for wear, and a time scale (1.6 us) that already asks for 3e5
+/// steps per simulated second.
+pub const MAX_MODE_FREQUENCY: f64 = 1e5;
+/// Highest damping rate `b / m` of a wheelset mode [1/s] (a time scale of
+/// 0.1 us; a damping ratio of 8 at the highest frequency).
+pub const MAX_MODE_DAMPING_RATE: f64 = 1e7;
+/// Largest |participation factor| p of a mode at the contact [-]
+/// (participation factors of modes normalised to the contact are of order 1).
+pub const MAX_PARTICIPATION: f64 = 1e3;
+
 impl Mode {
-    /// Validates `spec`; `key` is its path (`wheelset.vertical[0]`).
+    /// Validates `spec`; `key` is its path (`wheelset.vertical[0]`). Besides
+    /// each value on its own, the derived quantities must be physical: the
+    /// stiffness and damping finite, the natural frequency at most
+    /// [`MAX_MODE_FREQUENCY`], the damping rate `b / m` at most
+    /// [`MAX_MODE_DAMPING_RATE`], |p| at most [`MAX_PARTICIPATION`] (a
+    /// frequency of 1e300 Hz would otherwise give an infinite stiffness).
     ///
     /// # Errors
     /// [`ModelError`] naming the offending key.
@@ -136,6 +153,34 @@ impl Mode {
                 key: format!("{key}.participation"),
                 value: 0.0,
                 valid: "a non-zero number",
+            });
+        }
+        if participation.abs() > MAX_PARTICIPATION {
+            return Err(ModelError::OutOfRange {
+                key: format!("{key}.participation"),
+                value: participation,
+                valid: "a number with |p| <= 1e3",
+            });
+        }
+        // The key that set the stiffness and damping: the pair given.
+        let (k_key, b_key) = if spec.frequency.is_some() {
+            ("frequency", "damping_ratio")
+        } else {
+            ("stiffness", "damping")
+        };
+        let frequency = (stiffness / mass).sqrt() / (2.0 * PI);
+        if !(stiffness.is_finite() && frequency <= MAX_MODE_FREQUENCY) {
+            return Err(ModelError::OutOfRange {
+                key: format!("{key}.{k_key}"),
+                value: spec.frequency.or(spec.stiffness).unwrap_or(stiffness),
+                valid: "a value giving a finite stiffness and a natural frequency sqrt(k/m)/(2 pi) <= 1e5 Hz",
+            });
+        }
+        if !(damping.is_finite() && damping / mass <= MAX_MODE_DAMPING_RATE) {
+            return Err(ModelError::OutOfRange {
+                key: format!("{key}.{b_key}"),
+                value: spec.damping_ratio.or(spec.damping).unwrap_or(damping),
+                valid: "a value giving a finite damping and a damping rate b/m <= 1e7 1/s",
             });
         }
         Ok(Self {

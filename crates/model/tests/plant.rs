@@ -102,7 +102,7 @@ fn static_equilibrium_is_a_fixed_point() {
 #[test]
 fn paper_defaults_modes() {
     let plant = Plant::new(&presets::paper_defaults()).unwrap();
-    let lin = linearise(&plant);
+    let lin = linearise(&plant).expect("the plant linearises");
     let torsion = lin.mode("phi").unwrap();
     assert!(
         (torsion.frequency / 300.0 - 1.0).abs() < 0.02,

@@ -418,7 +418,7 @@ fn margins_on(
     };
     let (e3, e4) = (e3?, e4?);
     let plant = Plant::new(&e4_model)?;
-    let modes = railwear_model::linearise(&plant).modes;
+    let modes = railwear_model::linearise(&plant)?.modes;
     let torsion = modes
         .iter()
         .filter(|m| m.kind == "torsional")

@@ -71,7 +71,7 @@ pub fn run_family(
 ) -> Result<Experiments, SimError> {
     let e4_scenario = scenario(&format!("{family}-e4"), options)?;
     let plant = Plant::new(&e4_scenario.model)?;
-    let modes = linearise(&plant).modes;
+    let modes = linearise(&plant)?.modes;
     let torsion_frequency = modes
         .iter()
         .filter(|m| m.kind == "torsional")

@@ -86,7 +86,10 @@ pub fn run(py: Python<'_>, message: impl Display) -> PyErr {
 /// run errors, everything else (settings, files, parameters) bad input.
 pub fn sim(py: Python<'_>, e: &SimError) -> PyErr {
     match e {
-        SimError::Ode(_) | SimError::Diverged { .. } | SimError::Observer(_) => run(py, e),
+        SimError::Ode(_)
+        | SimError::Diverged { .. }
+        | SimError::BlewUp { .. }
+        | SimError::Observer(_) => run(py, e),
         _ => input(py, e),
     }
 }

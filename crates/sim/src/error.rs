@@ -17,7 +17,7 @@ pub enum SimError {
     #[error("integration failed: {0}")]
     Ode(#[from] OdeError),
     /// A run setting is out of range.
-    #[error("`{key}` = {value} is out of range: expected {valid}")]
+    #[error("`{key}` = {} is out of range: expected {valid}", railwear_model::Readable(*value))]
     Run {
         /// Setting path, such as `run.duration`.
         key: &'static str,
@@ -25,6 +25,15 @@ pub enum SimError {
         value: f64,
         /// The valid range, in words.
         valid: &'static str,
+    },
+    /// A run setting that is invalid for a reason a range cannot say: a
+    /// combination of settings, or a size past its limit.
+    #[error("`{key}`: {message}")]
+    Setting {
+        /// Setting path, such as `run.integrator.step`.
+        key: &'static str,
+        /// What is wrong and what to give instead.
+        message: String,
     },
     /// A scenario name that is neither a built-in scenario nor a file.
     #[error("unknown scenario `{name}`: not a file, and not one of: {known}")]
@@ -60,6 +69,26 @@ pub enum SimError {
         t: f64,
         /// The first non-finite output.
         output: String,
+    },
+    /// The solution left the physically possible range (see
+    /// [`DivergenceBounds`](crate::DivergenceBounds)): an unstable fixed
+    /// step, or a tolerance too loose for the dynamics.
+    #[error(
+        "the run diverged at t = {t} s: output `{output}` = {value:e} is past its bound {bound:e} \
+         ({what}); use a smaller step (--dt), a tighter tolerance (--rtol), or an adaptive \
+         method (--integrator dopri5 or cvode)"
+    )]
+    BlewUp {
+        /// Time \[s\].
+        t: f64,
+        /// The output past its bound.
+        output: &'static str,
+        /// Its value.
+        value: f64,
+        /// The bound it passed.
+        bound: f64,
+        /// What the bound is, in words.
+        what: &'static str,
     },
     /// The optimiser rejected its settings (bounds, budget).
     #[error("optimiser: {0}")]

@@ -25,10 +25,10 @@ pub use optimise::{
     Case, GainEvaluation, LONG_WAVES, OptimiseOutput, SHORT_WAVES_SPLIT, optimise_gain,
 };
 pub use run::{
-    Observer, RunOutput, SHORT_WAVES, Summary, WindowSeries, run_plant, run_scenario,
-    tabulate_for_run,
+    DivergenceBounds, Observer, RunOutput, SHORT_WAVES, Summary, WindowSeries, run_plant,
+    run_scenario, tabulate_for_run,
 };
 pub use scenario::{
-    IntegratorSpec, OptimiseSpec, RunSpec, SCENARIOS, Scenario, e7_gain_bounds, experiment,
-    with_gain,
+    IntegratorSpec, MAX_EVALUATIONS, MAX_FIXED_STEPS, MAX_SAMPLES, MAX_WINDOW_SAMPLES,
+    OptimiseSpec, RunSpec, SCENARIOS, Scenario, e7_gain_bounds, experiment, with_gain,
 };

@@ -53,7 +53,8 @@ pub struct Summary {
     pub integrator: String,
     /// Relative tolerance (adaptive methods) [-].
     pub rtol: f64,
-    /// Fixed step, if any \[s\].
+    /// Fixed step, if any \[s\] (absent for an adaptive step).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step: Option<f64>,
     /// Number of output samples over the whole run.
     pub samples: usize,
@@ -66,25 +67,104 @@ pub struct Summary {
     pub abrasion: WindowStats,
     /// Statistics of the wear number W in the window [J/m].
     pub wear_number: WindowStats,
-    /// Dominant wavelength \[m\] below 20 cm in the spectrum of eps (C3).
+    /// Dominant wavelength \[m\] below 20 cm in the spectrum of eps (C3);
+    /// absent (never `null`) when the window holds too few samples for a
+    /// spectrum, and likewise for the two below.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dominant_wavelength_creepage: Option<f64>,
     /// Dominant wavelength \[m\] below 20 cm in the spectrum of W.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dominant_wavelength_wear_number: Option<f64>,
     /// Dominant wavelength \[m\] below 20 cm in the spectrum of w.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dominant_wavelength_abrasion: Option<f64>,
     /// Number of separate intervals (at the output resolution) over the
     /// whole run where the wheel left the rail.
     pub contact_loss_events: usize,
     /// Fraction of the output samples without contact.
     pub contact_loss_fraction: f64,
-    /// Smallest and largest normal force in the window \[N\].
-    pub normal_force_range: [f64; 2],
-    /// Smallest and largest irregularity in the window \[m\].
-    pub irregularity_range: [f64; 2],
+    /// Smallest and largest normal force in the window \[N\] (absent when
+    /// the run does not reach the window).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_force_range: Option<[f64; 2]>,
+    /// Smallest and largest irregularity in the window \[m\] (absent when
+    /// the run does not reach the window).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub irregularity_range: Option<[f64; 2]>,
     /// The integrator's work.
     pub statistics: Statistics,
     /// Wall-clock time of the integration \[s\] (not reproducible, by nature).
     pub wall_time_s: f64,
+}
+
+/// Bounds on the outputs past which a run has blown up rather than found
+/// physics: an unstable fixed step or a far too loose tolerance makes the
+/// solution grow without bound long before it overflows to infinity (RK4 at
+/// 5e-4 s on `paper-e4` reaches |w| ~ 1e217 N). The bounds follow from the
+/// scenario and sit far outside anything a wheel on a rail can do, so a
+/// sound run never meets them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct DivergenceBounds {
+    /// Largest normal force N \[N\]: 100 times the static wheel load P (an
+    /// impact of a wheel flat reaches a few P).
+    pub normal_force: f64,
+    /// Largest |eps| of the dynamic creepage [-]: 1, a wheel whose
+    /// circumferential speed differs from the vehicle speed by the speed
+    /// itself (creepages of rolling are below 1e-2).
+    pub creepage: f64,
+    /// Largest |z_wheel| of the wheel's vertical position \[m\]: 0.1, three
+    /// flange heights (the wheel has left the track long before).
+    pub wheel_displacement: f64,
+}
+
+impl DivergenceBounds {
+    /// The bounds for `plant` (from its static wheel load).
+    #[must_use]
+    pub fn for_plant(plant: &Plant) -> Self {
+        Self {
+            normal_force: 100.0 * plant.load(),
+            creepage: 1.0,
+            wheel_displacement: 0.1,
+        }
+    }
+
+    /// The first bound the outputs `(N, eps, z_wheel)` pass, as the
+    /// [`SimError::BlewUp`] of time `t`.
+    fn check(&self, t: f64, normal_force: f64, creepage: f64, wheel: f64) -> Result<(), SimError> {
+        let checks = [
+            (
+                "N",
+                normal_force.abs(),
+                self.normal_force,
+                "100 times the static wheel load",
+            ),
+            (
+                "eps",
+                creepage.abs(),
+                self.creepage,
+                "a creepage of 100 % slip",
+            ),
+            (
+                "z_wheel",
+                wheel.abs(),
+                self.wheel_displacement,
+                "a wheel 10 cm off its rest position",
+            ),
+        ];
+        for (output, value, bound, what) in checks {
+            if value > bound {
+                return Err(SimError::BlewUp {
+                    t,
+                    output,
+                    value,
+                    bound,
+                    what,
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Receives every output sample `(t, outputs)` of a run, in order; an error
@@ -170,7 +250,7 @@ pub fn run_plant(
         .method
         .build_with::<Plant>(options, run.integrator.linear_solver);
     integrator.set_stop_times(&plant.stop_times(0.0, t_end))?;
-    let y0 = plant.equilibrium(0.0);
+    let y0 = plant.try_equilibrium(0.0)?;
     // The integrator starts on the first chunk's plant, the right-hand side
     // it then steps with: a run depends only on the chunk tables, not on
     // whether `plant` came tabulated (see `tabulate_for_run`).
@@ -194,7 +274,9 @@ pub fn run_plant(
         wear: index("W")?,
         current: index("i_act")?,
         loss: index("contact_loss")?,
+        wheel: index("z_wheel")?,
     };
+    let bounds = DivergenceBounds::for_plant(plant);
     let mut out = vec![0.0; names.len()];
     let mut series = WindowSeries::default();
     let mut abrasion = WindowAccumulator::default();
@@ -230,6 +312,7 @@ pub fn run_plant(
                     output: names[i].clone(),
                 });
             }
+            bounds.check(t, out[ix.n], out[ix.eps], out[ix.wheel])?;
             let lost = out[ix.loss] > 0.5;
             if lost {
                 loss_samples += 1;
@@ -264,10 +347,12 @@ pub fn run_plant(
         Spectrum::of(x, run.output_spacing, 8).dominant_wavelength(SHORT_WAVES[0], SHORT_WAVES[1])
     };
     let range = |x: &[f64]| {
-        [
-            x.iter().copied().fold(f64::INFINITY, f64::min),
-            x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        ]
+        (!x.is_empty()).then(|| {
+            [
+                x.iter().copied().fold(f64::INFINITY, f64::min),
+                x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ]
+        })
     };
     let summary = Summary {
         scenario: name.to_string(),
@@ -289,10 +374,32 @@ pub fn run_plant(
         statistics: integrator.statistics(),
         wall_time_s,
     };
+    summary_is_finite(&summary, t_end)?;
     Ok(RunOutput {
         summary,
         window: series,
     })
+}
+
+/// Refuses a summary with a number JSON cannot hold (it would be written as
+/// `null` in a summary that claims success).
+fn summary_is_finite(s: &Summary, t_end: f64) -> Result<(), SimError> {
+    let values = [
+        ("abrasion.mean", s.abrasion.mean),
+        ("abrasion.max", s.abrasion.max),
+        ("abrasion.rms", s.abrasion.rms),
+        ("wear_number.mean", s.wear_number.mean),
+        ("wear_number.max", s.wear_number.max),
+        ("wear_number.rms", s.wear_number.rms),
+        ("contact_loss_fraction", s.contact_loss_fraction),
+    ];
+    match values.iter().find(|(_, v)| !v.is_finite()) {
+        Some((name, _)) => Err(SimError::Diverged {
+            t: t_end,
+            output: (*name).to_string(),
+        }),
+        None => Ok(()),
+    }
 }
 
 struct OutputIndex {
@@ -306,4 +413,5 @@ struct OutputIndex {
     wear: usize,
     current: usize,
     loss: usize,
+    wheel: usize,
 }

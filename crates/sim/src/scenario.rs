@@ -9,6 +9,18 @@ use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 
+/// Most output samples of one run (`duration x speed / output_spacing`):
+/// 1e8 rows of the time series are about 50 GB of CSV.
+pub const MAX_SAMPLES: usize = 100_000_000;
+/// Most output samples inside the evaluation window, which a run keeps in
+/// memory for the summary and the figures (nine signals: 720 MB at 1e7).
+pub const MAX_WINDOW_SAMPLES: usize = 10_000_000;
+/// Most fixed steps of one run (`duration / step`).
+pub const MAX_FIXED_STEPS: usize = 1_000_000_000;
+/// Most simulations one optimisation may spend (`optimise.max_evaluations`,
+/// `--evaluations`).
+pub const MAX_EVALUATIONS: usize = 100_000;
+
 /// Which integrator, at which settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -89,9 +101,20 @@ pub struct RunSpec {
     /// Spacing of the output samples along the track \[m\] (default 1e-3).
     pub output_spacing: f64,
     /// The evaluation window along the track, `[start, end]` \[m\] (paper: 5-7 m).
+    #[serde(deserialize_with = "window_exactly")]
     pub window: [f64; 2],
     /// The integrator.
     pub integrator: IntegratorSpec,
+}
+
+/// `run.window` as exactly two numbers.
+fn window_exactly<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    railwear_model::fixed::exactly(d, "run.window", "[start, end] in m")
+}
+
+/// `optimise.gain_bounds` as exactly two numbers.
+fn gain_bounds_exactly<'de, D: serde::Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    railwear_model::fixed::exactly(d, "optimise.gain_bounds", "[lower, upper] in kg")
 }
 
 impl Default for RunSpec {
@@ -111,6 +134,7 @@ impl Default for RunSpec {
 #[non_exhaustive]
 pub struct OptimiseSpec {
     /// Bounds of `k_opt` \[kg\], `[lower, upper]`.
+    #[serde(deserialize_with = "gain_bounds_exactly")]
     pub gain_bounds: [f64; 2],
     /// Evaluation budget of the optimiser (0 = MCS's default, 50 n^2).
     #[serde(default)]
@@ -118,6 +142,35 @@ pub struct OptimiseSpec {
 }
 
 impl OptimiseSpec {
+    /// Checks the bounds (finite, lower < upper) and the budget (at most
+    /// [`MAX_EVALUATIONS`]).
+    ///
+    /// # Errors
+    /// [`SimError::Setting`] naming `optimise.gain_bounds` or
+    /// `optimise.max_evaluations`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let [lo, hi] = self.gain_bounds;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(SimError::Setting {
+                key: "optimise.gain_bounds",
+                message: format!(
+                    "[{lo}, {hi}] is not a range: expected [lower, upper] in kg, both finite, \
+                     lower < upper"
+                ),
+            });
+        }
+        if self.max_evaluations > MAX_EVALUATIONS {
+            return Err(SimError::Setting {
+                key: "optimise.max_evaluations",
+                message: format!(
+                    "{} simulations is past the limit of {MAX_EVALUATIONS} (each is a full run)",
+                    self.max_evaluations
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Bounds `[lower, upper]` of k_opt \[kg\] and a budget (0 = MCS's default).
     #[must_use]
     pub fn new(gain_bounds: [f64; 2], max_evaluations: usize) -> Self {
@@ -217,6 +270,74 @@ pub fn experiment(base: &ModelSpec, id: u8, device: &DeviceSpec) -> ModelSpec {
         }
     }
     m
+}
+
+/// The sections (tables and keys) a scenario may have at its top level and
+/// under `[model]` and `[run]`.
+const SECTIONS: [(&str, &[&str]); 3] = [
+    ("", &["name", "description", "run", "optimise", "model"]),
+    (
+        "model",
+        &[
+            "speed",
+            "wheelset",
+            "track",
+            "contact",
+            "creep",
+            "irregularity",
+        ],
+    ),
+    (
+        "run",
+        &["duration", "output_spacing", "window", "integrator"],
+    ),
+];
+
+/// The first unknown section or key at the top level, under `[model]` or
+/// under `[run]` of a scenario text that is valid TOML: "unknown section
+/// `[modle]` at line 13: expected one of name, description, run, optimise,
+/// model". `None` when all are known (or the text is not TOML at all).
+fn unknown_section(text: &str) -> Option<String> {
+    let table: toml::Table = text.parse().ok()?;
+    for (parent, known) in SECTIONS {
+        let here = if parent.is_empty() {
+            &table
+        } else {
+            match table.get(parent).and_then(toml::Value::as_table) {
+                Some(t) => t,
+                None => continue,
+            }
+        };
+        if let Some(key) = here.keys().find(|k| !known.contains(&k.as_str())) {
+            let path = if parent.is_empty() {
+                key.clone()
+            } else {
+                format!("{parent}.{key}")
+            };
+            let header = format!("[{path}");
+            let line = text
+                .lines()
+                .position(|l| {
+                    let l = l.trim_start().trim_start_matches('[');
+                    let t = l.trim_start();
+                    t.starts_with(&format!("{path}]"))
+                        || t.starts_with(&format!("{path}."))
+                        || (t.starts_with(key.as_str())
+                            && t[key.len()..].trim_start().starts_with('='))
+                })
+                .map_or(String::new(), |i| format!(" at line {}", i + 1));
+            let kind = if here.get(key).is_some_and(toml::Value::is_table) {
+                format!("section `{header}]`")
+            } else {
+                format!("key `{path}`")
+            };
+            return Some(format!(
+                "unknown {kind}{line}: expected one of {}",
+                known.join(", ")
+            ));
+        }
+    }
+    None
 }
 
 /// Bounds of k_opt for E7 \[kg\], `[-k, k]` with `k = 1.25 b_max d / (2 pi v)`.
@@ -351,7 +472,10 @@ impl Scenario {
     pub fn from_toml(text: &str) -> Result<Self, SimError> {
         toml::from_str(text).map_err(|e| SimError::ScenarioFile {
             path: PathBuf::from("<text>"),
-            message: e.to_string(),
+            // A misspelt section (`[modle]`) makes the parser report a
+            // missing field of the table it should have been part of; the
+            // unknown name itself is the better message.
+            message: unknown_section(text).unwrap_or_else(|| e.to_string()),
         })
     }
 
@@ -410,11 +534,38 @@ impl Scenario {
         if let Some(h) = r.integrator.step {
             positive("run.integrator.step", h)?;
         }
-        if r.integrator.method.needs_fixed_step() && r.integrator.step.is_none() {
-            return Err(SimError::Run {
+        let method = r.integrator.method;
+        if method.needs_fixed_step() && r.integrator.step.is_none() {
+            return Err(SimError::Setting {
                 key: "run.integrator.step",
-                value: f64::NAN,
-                valid: "a fixed step [s] (rk4 needs one)",
+                message: format!(
+                    "integrator `{method}` takes fixed steps: give the step [s] (--dt on the command line)"
+                ),
+            });
+        }
+        if method == Method::Cvode && r.integrator.step.is_some() {
+            return Err(SimError::Setting {
+                key: "run.integrator.step",
+                message: "integrator `cvode` always adapts its step: a fixed step does not \
+                          apply to it (remove run.integrator.step or --dt)"
+                    .to_string(),
+            });
+        }
+        if method == Method::Rk4 && r.integrator.atol.is_some() {
+            return Err(SimError::Setting {
+                key: "run.integrator.atol",
+                message: "integrator `rk4` takes fixed steps and uses no tolerance: remove \
+                          run.integrator.atol or --atol"
+                    .to_string(),
+            });
+        }
+        if method != Method::Cvode && r.integrator.linear_solver != LinearSolver::Dense {
+            return Err(SimError::Setting {
+                key: "run.integrator.linear_solver",
+                message: format!(
+                    "the linear solver `{}` applies to integrator `cvode` only, not `{method}`",
+                    r.integrator.linear_solver
+                ),
             });
         }
         let [a, b] = r.window;
@@ -426,12 +577,58 @@ impl Scenario {
             });
         }
         let samples = r.duration * self.model.speed / r.output_spacing;
-        if samples > 1e8 {
-            return Err(SimError::Run {
+        if !(samples <= MAX_SAMPLES as f64) {
+            return Err(SimError::Setting {
                 key: "run.output_spacing",
-                value: r.output_spacing,
-                valid: "a spacing giving at most 1e8 samples over the run",
+                message: format!(
+                    "{samples:.3e} output samples over the run (duration x speed / spacing) \
+                     is past the limit of {MAX_SAMPLES:.0e}: use a larger spacing or a shorter run"
+                ),
             });
+        }
+        let distance = r.duration * self.model.speed;
+        let in_window = (b.min(distance) - a.max(0.0)).max(0.0) / r.output_spacing;
+        if !(in_window <= MAX_WINDOW_SAMPLES as f64) {
+            return Err(SimError::Setting {
+                key: "run.window",
+                message: format!(
+                    "{in_window:.3e} samples in the window (kept in memory for the summary) \
+                     is past the limit of {MAX_WINDOW_SAMPLES:.0e}: use a shorter window or a \
+                     larger output spacing"
+                ),
+            });
+        }
+        if let Some(h) = r.integrator.step {
+            // The output interval in time: the spacing along the track over
+            // the speed. Methods with dense output (dopri5, radau5)
+            // interpolate the samples and keep their step; the others end a
+            // step on every sample.
+            let interval = r.output_spacing / self.model.speed;
+            let lands_on_outputs = matches!(method, Method::Rk4 | Method::ImplicitEuler);
+            if lands_on_outputs && h > interval * (1.0 + 1e-12) {
+                return Err(SimError::Setting {
+                    key: "run.integrator.step",
+                    message: format!(
+                        "the fixed step {h} s is longer than the output interval {interval:e} s \
+                         (run.output_spacing / speed); `{method}` ends a step on every output \
+                         sample, so the step would be shortened to it: give a step of at most {interval:e} s, \
+                         or a larger output spacing"
+                    ),
+                });
+            }
+            let steps = r.duration / h;
+            if !(steps <= MAX_FIXED_STEPS as f64) {
+                return Err(SimError::Setting {
+                    key: "run.integrator.step",
+                    message: format!(
+                        "{steps:.3e} fixed steps over the run is past the limit of \
+                         {MAX_FIXED_STEPS:.0e}: use a larger step or a shorter run"
+                    ),
+                });
+            }
+        }
+        if let Some(o) = &self.optimise {
+            o.validate()?;
         }
         Ok(())
     }
