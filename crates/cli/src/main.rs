@@ -113,7 +113,7 @@ struct ReceptanceArgs {
         long,
         value_name = "F0",
         default_value_t = 20.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true, value_parser = number_value
     )]
     from: f64,
     /// Last frequency [Hz].
@@ -121,7 +121,7 @@ struct ReceptanceArgs {
         long,
         value_name = "F1",
         default_value_t = 3000.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true, value_parser = number_value
     )]
     to: f64,
     /// Frequency step [Hz].
@@ -129,7 +129,7 @@ struct ReceptanceArgs {
         long,
         value_name = "DF",
         default_value_t = 2.0,
-        allow_negative_numbers = true
+        allow_hyphen_values = true, value_parser = number_value
     )]
     step: f64,
     /// Damping model.
@@ -277,25 +277,43 @@ struct SimulateArgs {
     #[arg(long, value_name = "dense|band|klu|gmres", value_parser = parse_linear_solver)]
     linear_solver: Option<railwear_methods::LinearSolver>,
     /// Relative tolerance of the adaptive methods [-].
-    #[arg(long, value_name = "R", allow_negative_numbers = true)]
+    #[arg(long, value_name = "R", allow_hyphen_values = true, value_parser = number_value)]
     rtol: Option<f64>,
     /// Absolute tolerance, one value for every state [state units]
     /// [default: rtol times each state's typical magnitude].
-    #[arg(long, value_name = "A", allow_negative_numbers = true)]
+    #[arg(long, value_name = "A", allow_hyphen_values = true, value_parser = number_value)]
     atol: Option<f64>,
     /// Fixed step \[s\] (required for rk4; makes dopri5 and implicit-euler take fixed steps).
-    #[arg(long, value_name = "DT", allow_negative_numbers = true)]
+    #[arg(long, value_name = "DT", allow_hyphen_values = true, value_parser = number_value)]
     dt: Option<f64>,
     /// Spacing of the output samples along the track \[m\].
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    #[arg(long, value_name = "M", allow_hyphen_values = true, value_parser = number_value)]
     output_spacing: Option<f64>,
     /// Simulated time \[s\].
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true, value_parser = number_value)]
     duration: Option<f64>,
     /// Output directory (created if missing; timeseries.csv and summary.json
     /// in it are replaced atomically).
     #[arg(short, long, value_name = "DIR")]
     out: PathBuf,
+}
+
+/// A number given as a flag's value. Values may start with a hyphen
+/// (`--rtol -1e-6` reaches the range check, which names the flag), but a
+/// value that is itself a flag (`--rtol --out DIR`) is refused instead of
+/// taken.
+fn number_value(s: &str) -> Result<f64, String> {
+    let after = s.strip_prefix('-').unwrap_or("");
+    let word = after.trim_start_matches('-');
+    let is_flag = s.starts_with("--")
+        || (after.starts_with(|c: char| c.is_ascii_alphabetic())
+            && !["inf", "infinity", "nan"].contains(&word.to_ascii_lowercase().as_str()));
+    if is_flag {
+        return Err(format!(
+            "a value is required, not the flag `{s}` (give the number before the next flag)"
+        ));
+    }
+    s.parse::<f64>().map_err(|e| e.to_string())
 }
 
 fn parse_method(s: &str) -> Result<Method, railwear_methods::UnknownMethod> {
@@ -395,6 +413,11 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind;
+            let args: Vec<String> = std::env::args().collect();
+            if let Some(line) = swallowed_flag(&args) {
+                let _ = writeln!(std::io::stderr(), "{line}");
+                return ExitCode::from(failure::EXIT_INPUT);
+            }
             let code = u8::try_from(e.exit_code()).unwrap_or(failure::EXIT_INPUT);
             match e.kind() {
                 // Help and version are what was asked for, printed as clap
@@ -420,6 +443,34 @@ fn main() -> ExitCode {
             ExitCode::from(f.code)
         }
     }
+}
+
+/// The flags whose value is a number, which may be negative: clap takes a
+/// hyphenated value for them.
+const NUMBER_FLAGS: [&str; 8] = [
+    "--rtol",
+    "--atol",
+    "--dt",
+    "--output-spacing",
+    "--duration",
+    "--from",
+    "--to",
+    "--step",
+];
+
+/// For a command line clap refused: a number flag directly followed by
+/// another flag (`--rtol --out DIR`), which clap reports as an unexpected
+/// argument further on; the message says which flag lacks its value.
+fn swallowed_flag(args: &[String]) -> Option<String> {
+    args.windows(2).find_map(|w| {
+        (NUMBER_FLAGS.contains(&w[0].as_str()) && w[1].starts_with("--")).then(|| {
+            format!(
+                "error: a value is required for '{}', not the flag `{}` (give the number before \
+                 the next flag)",
+                w[0], w[1]
+            )
+        })
+    })
 }
 
 /// clap's usage error as one line: the message and its details, without the

@@ -78,8 +78,9 @@ fn options_a_method_does_not_use_are_refused_by_every_command() {
 }
 
 /// Old behaviour: `--rtol --out DIR` took `--out` as the value of
-/// `--rtol` (values could start with a hyphen) and reported an unparsable
-/// number. Now a flag's value may be a negative number but not a flag.
+/// `--rtol` (values may start with a hyphen) and reported it as an invalid
+/// float literal. Now a flag's value may be a negative number but not a
+/// flag, and the message says a value is required.
 #[test]
 fn a_flag_taking_a_value_does_not_swallow_the_next_flag() {
     let dir = fresh("swallow");
@@ -91,10 +92,11 @@ fn a_flag_taking_a_value_does_not_swallow_the_next_flag() {
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{flag}: {e}");
         assert!(
-            e.contains("a value is required") && e.contains(flag),
+            e.contains("a value is required") && e.contains(&format!("'{flag}'")),
             "{flag}: {e}"
         );
-        assert!(!e.contains("invalid value '--out'"), "{e}");
+        assert!(e.contains("not the flag `--out`"), "{e}");
+        assert!(!e.contains("invalid float literal"), "{e}");
     }
     // A negative number is still a value (refused by its range check).
     let o = railwear(

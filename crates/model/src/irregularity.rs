@@ -215,7 +215,7 @@ impl Harmonics {
             return Err(ModelError::OutOfRange {
                 key: "irregularity.harmonics".into(),
                 value: harmonics as f64,
-                valid: "an integer from 1 to 10000 (MAX_HARMONICS)",
+                valid: "an integer >= 1 and <= 10000 (MAX_HARMONICS)",
             });
         }
         positive("irregularity.wavelength_min", wavelength_min)?;

@@ -340,6 +340,69 @@ fn unknown_section(text: &str) -> Option<String> {
     None
 }
 
+/// A parser error inside an internally tagged table (`support`,
+/// `irregularity`, `psd`) moved to the offending line. serde reads such a
+/// table whole before it knows its variant, so the TOML parser can only
+/// point at the table's header; the unknown key, or the key whose value
+/// has the wrong type or is an unknown variant, is found again in the
+/// table's lines (and its sub-tables') from what the message names.
+/// `None` when the error is not at a header or nothing matches.
+fn locate_in_tagged_table(text: &str, err: &toml::de::Error) -> Option<String> {
+    let start = err.span()?.start;
+    let lines: Vec<&str> = text.lines().collect();
+    let header_index = text.get(..start)?.matches('\n').count();
+    let header = lines.get(header_index)?.trim();
+    let path = header.strip_prefix('[')?.trim_end_matches(']').trim();
+    let message = err.message().trim();
+    // What to look for: a key (`unknown field `x``) or a value.
+    let between = |open: &str, close: char| -> Option<String> {
+        let rest = &message[message.find(open)? + open.len()..];
+        Some(rest[..rest.find(close)?].to_string())
+    };
+    let (key, value) = if let Some(k) = between("unknown field `", '`') {
+        (Some(k), None)
+    } else if let Some(v) = between("unknown variant `", '`') {
+        (None, Some(format!("\"{v}\"")))
+    } else if let Some(v) = between("invalid type: string \"", '"') {
+        (None, Some(format!("\"{v}\"")))
+    } else if let Some(v) = ["boolean `", "integer `", "floating point `"]
+        .iter()
+        .find_map(|p| between(&format!("invalid type: {p}"), '`'))
+    {
+        (None, Some(v))
+    } else {
+        return None;
+    };
+    let mut table = path.to_string();
+    for (i, line) in lines.iter().enumerate().skip(header_index + 1) {
+        let l = line.trim();
+        if let Some(sub) = l.strip_prefix('[') {
+            let sub = sub.trim_start_matches('[').trim_end_matches(']').trim();
+            if !sub.starts_with(&format!("{path}.")) {
+                break;
+            }
+            table = sub.to_string();
+            continue;
+        }
+        let Some((k, v)) = l.split_once('=') else {
+            continue;
+        };
+        let (k, v) = (k.trim(), v.trim());
+        let hit = match (&key, &value) {
+            (Some(want), _) => k == want,
+            (None, Some(want)) => v == want || v.starts_with(&format!("{want} ")),
+            _ => false,
+        };
+        if hit {
+            return Some(format!(
+                "TOML parse error at line {}, at `{l}`: `{table}.{k}`: {message}",
+                i + 1
+            ));
+        }
+    }
+    None
+}
+
 /// Bounds of k_opt for E7 \[kg\], `[-k, k]` with `k = 1.25 b_max d / (2 pi v)`.
 ///
 /// The device gives `F = b dz_t` with `b` in `[b_min, b_max]`; acceleration
@@ -475,7 +538,9 @@ impl Scenario {
             // A misspelt section (`[modle]`) makes the parser report a
             // missing field of the table it should have been part of; the
             // unknown name itself is the better message.
-            message: unknown_section(text).unwrap_or_else(|| e.to_string()),
+            message: unknown_section(text)
+                .or_else(|| locate_in_tagged_table(text, &e))
+                .unwrap_or_else(|| e.to_string()),
         })
     }
 

@@ -61,7 +61,10 @@ fn fixed_step_methods_converge_towards_the_reference() {
             })
             .collect()
     };
-    let rk4 = errors(Method::Rk4, &[8e-5, 4e-5, 2e-5]);
+    // The output interval (1 mm at 15 m/s) and its halves: RK4 ends a step
+    // on every sample, so a longer step is refused rather than shortened.
+    let interval = 1e-3 / 15.0;
+    let rk4 = errors(Method::Rk4, &[interval, interval / 2.0, interval / 4.0]);
     for w in rk4.windows(2) {
         assert!(
             w[1].0 < w[0].0 / 8.0 && w[1].1 < w[0].1 / 8.0,

@@ -201,3 +201,44 @@ fn sizes_past_their_limits_are_refused_before_allocation() {
     let err = steps.validate_run().unwrap_err();
     assert!(err.to_string().contains("`run.integrator.step`"), "{err}");
 }
+
+/// Old behaviour: in the tagged tables (`support`, `irregularity`, `psd`)
+/// an unknown key, a type error or an unknown variant was reported at the
+/// enclosing header's line and did not name the key. Now the message names
+/// the key with its table and its own line.
+#[test]
+fn errors_in_tagged_tables_point_at_the_key() {
+    let text = Scenario::builtin("paper-e4").unwrap().to_toml().unwrap();
+    let line_of = |t: &str, start: &str| t.lines().position(|l| l.starts_with(start)).unwrap() + 1;
+    for (from, to, says) in [
+        (
+            "a_v = 0.00000108",
+            "a_v = \"big\"",
+            "`model.irregularity.psd.a_v`",
+        ),
+        (
+            "omega_c = ",
+            "omgea_c = ",
+            "`model.irregularity.psd.omgea_c`",
+        ),
+        (
+            "harmonics = ",
+            "harmonic = ",
+            "`model.irregularity.harmonic`",
+        ),
+        (
+            "kind = \"db\"",
+            "kind = \"dB\"",
+            "`model.irregularity.psd.kind`",
+        ),
+    ] {
+        let bad = text.replacen(from, to, 1);
+        let line = line_of(&bad, to);
+        let msg = Scenario::from_toml(&bad).unwrap_err().to_string();
+        assert!(msg.contains(says), "{to}: {msg}");
+        assert!(
+            msg.contains(&format!("line {line},")),
+            "{to} at {line}: {msg}"
+        );
+    }
+}

@@ -77,7 +77,7 @@ fn bad_run_settings_are_named() {
     s.run.integrator = railwear_sim::IntegratorSpec::adaptive(railwear_methods::Method::Rk4, 1e-6);
     assert!(matches!(
         run_scenario(&s, None),
-        Err(SimError::Run {
+        Err(SimError::Setting {
             key: "run.integrator.step",
             ..
         })
