@@ -16,7 +16,7 @@ use railwear_model::ModelSpec;
 use railwear_paper::figures::{Curve, Figure, Marker, save};
 use serde::Serialize;
 
-use crate::atomic::{AtomicFile, CreatedDirs, write_file};
+use crate::atomic::{AtomicFile, StagedDir, write_file};
 use crate::failure::Failure;
 
 /// One track's results in the summary.
@@ -174,7 +174,11 @@ fn track_summary(
     }
 }
 
-/// `railwear grow --scenario S --out DIR`.
+/// Free space asked for before a growth study starts \[bytes\]: above what
+/// the built-in studies write (spectra, profiles, figures).
+const GROW_BYTES: u64 = 64 << 20;
+
+/// `railwear grow --scenario S --out DIR`, committed as a whole.
 pub fn run(
     scenario: &str,
     out: &Path,
@@ -195,8 +199,12 @@ pub fn run(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| Failure::input(anyhow!("--threads: {e}")))?;
-    let dirs = CreatedDirs::create(out).map_err(Failure::run)?;
-    let open = |name: &str| AtomicFile::create(&out.join(name)).map_err(Failure::run);
+    // Checked before the passages' minutes: the directory, its permissions
+    // and the free space; everything is written beside it and committed as
+    // a whole.
+    let staged = StagedDir::begin(out, "grow", &[], GROW_BYTES)?;
+    let dir = staged.path();
+    let open = |name: &str| AtomicFile::create(&dir.join(name)).map_err(Failure::run);
     let mut streams = Streams {
         spectrum: open("spectrum.csv")?,
         profiles: open("profiles.csv")?,
@@ -290,14 +298,14 @@ pub fn run(
         }
         csv.push('\n');
     }
-    write_file(&out.join("growth_rates.csv"), csv.as_bytes()).map_err(Failure::run)?;
+    write_file(&dir.join("growth_rates.csv"), csv.as_bytes()).map_err(Failure::run)?;
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure::run(anyhow!(e)))?;
-    write_file(&out.join("summary.json"), json.as_bytes()).map_err(Failure::run)?;
-    figures(&study, &summary, &list, &centres, out).map_err(Failure::run)?;
+    write_file(&dir.join("summary.json"), json.as_bytes()).map_err(Failure::run)?;
+    figures(&study, &summary, &list, &centres, dir).map_err(Failure::run)?;
     streams.spectrum.commit().map_err(Failure::run)?;
     streams.profiles.commit().map_err(Failure::run)?;
     streams.mass.commit().map_err(Failure::run)?;
-    dirs.keep();
+    staged.commit().map_err(Failure::run)?;
     let mut text = String::new();
     for t in &summary.tracks {
         text.push_str(&format!(

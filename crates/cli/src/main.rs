@@ -292,10 +292,23 @@ struct SimulateArgs {
     /// Simulated time \[s\].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     duration: Option<f64>,
-    /// Output directory (created if missing; timeseries.csv and summary.json
-    /// in it are replaced atomically).
+    /// Output directory, replaced as a whole when the run is complete
+    /// (timeseries and summary.json together).
     #[arg(short, long, value_name = "DIR")]
     out: PathBuf,
+    /// Format of the time series: csv (DIR/timeseries.csv) or npy
+    /// (DIR/timeseries.npy, a NumPy structured array, bit-exact).
+    #[arg(long, value_enum, default_value_t = TimeseriesArg::Csv)]
+    format: TimeseriesArg,
+}
+
+/// Format of `simulate`'s time series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum TimeseriesArg {
+    /// Text, one line per sample, shortest round-trip decimals.
+    Csv,
+    /// NumPy .npy: one record per sample, one f64 field per column (`numpy.load`).
+    Npy,
 }
 
 fn parse_method(s: &str) -> Result<Method, railwear_methods::UnknownMethod> {

@@ -9,7 +9,7 @@ use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
 use railwear_sim::{OptimiseOutput, optimise_gain};
 
-use crate::atomic::{CreatedDirs, write_file};
+use crate::atomic::{StagedDir, write_file};
 use crate::failure::Failure;
 
 /// File name of the optimum and the comparison.
@@ -58,12 +58,9 @@ pub fn run(scenario: &str, dir: &Path, evaluations: Option<usize>) -> Result<(),
         }
         spec.max_evaluations = n;
     }
-    if dir.is_file() {
-        return Err(Failure::input(anyhow!(
-            "output directory {} exists and is not a directory",
-            dir.display()
-        )));
-    }
+    // Checked before minutes of simulations: the directory, its
+    // permissions and the free space (the history is a few kB).
+    let staged = StagedDir::begin(dir, "optimise", &[OPTIMUM, HISTORY], 1 << 20)?;
     let bar = progress_bar(0, &format!("optimising {}", s.name));
     let out = optimise_gain(&s, &mut |n, nf, _best| {
         bar.set_length(nf as u64);
@@ -76,11 +73,10 @@ pub fn run(scenario: &str, dir: &Path, evaluations: Option<usize>) -> Result<(),
         other => Failure::run(other),
     })?;
     bar.finish_and_clear();
-    let dirs = CreatedDirs::create(dir).map_err(Failure::run)?;
     let json = serde_json::to_string_pretty(&out).map_err(|e| Failure::run(anyhow!(e)))?;
-    write_file(&dir.join(OPTIMUM), json.as_bytes()).map_err(Failure::run)?;
-    write_file(&dir.join(HISTORY), history_csv(&out).as_bytes()).map_err(Failure::run)?;
-    dirs.keep();
+    write_file(&staged.path().join(OPTIMUM), json.as_bytes()).map_err(Failure::run)?;
+    write_file(&staged.path().join(HISTORY), history_csv(&out).as_bytes()).map_err(Failure::run)?;
+    staged.commit().map_err(Failure::run)?;
     let mut text = format!(
         "{}: k_opt = {:.2} kg, window max |w| = {:.4e} N after {} simulations ({})\n",
         out.scenario, out.gain, out.objective, out.evaluations, out.stop_reason

@@ -10,7 +10,7 @@ use railwear_model::flexible::{
 };
 use railwear_paper::figures::{Bode, Curve, save_bode};
 
-use crate::atomic::{CreatedDirs, write_file};
+use crate::atomic::{StagedDir, write_file};
 use crate::failure::Failure;
 
 /// The CSV written into the output directory.
@@ -85,12 +85,23 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
     }
     let frequencies = frequency_grid(r.from, r.to, r.step)
         .map_err(|e| Failure::input(anyhow!("--{}", e.to_string().trim_start_matches('`'))))?;
+    let staged = StagedDir::begin(
+        r.out,
+        "receptance",
+        &[CSV, "receptance.png", "receptance.svg"],
+        8 << 20,
+    )?;
     // Everything is checked: from here on a failure is the run's.
     let curves = receptance(&track, &points, &frequencies, r.damping).map_err(Failure::run)?;
-    let dirs = CreatedDirs::create(r.out).map_err(Failure::run)?;
-    write_file(&r.out.join(CSV), csv(&curves).as_bytes()).map_err(Failure::run)?;
-    figure(&scenario.name, &curves, r.damping, &r.out.join(FIGURE)).map_err(Failure::run)?;
-    dirs.keep();
+    write_file(&staged.path().join(CSV), csv(&curves).as_bytes()).map_err(Failure::run)?;
+    figure(
+        &scenario.name,
+        &curves,
+        r.damping,
+        &staged.path().join(FIGURE),
+    )
+    .map_err(Failure::run)?;
+    staged.commit().map_err(Failure::run)?;
     let mut text = String::new();
     for c in &curves {
         if let Some((f, a)) = c.peak() {

@@ -6,17 +6,16 @@ use std::path::Path;
 use anyhow::anyhow;
 use railwear_paper::{ExperimentOptions, reproduce};
 
+use crate::atomic::StagedDir;
 use crate::failure::Failure;
 use crate::optimise::progress_bar;
 
-/// Runs the reproduction into `dir`.
+/// Free space asked for before a reproduction starts \[bytes\]: above what
+/// both families write.
+const REPRODUCE_BYTES: u64 = 64 << 20;
+
+/// Runs the reproduction into `dir`, committed as a whole.
 pub fn run(dir: &Path, families: &[String]) -> Result<(), Failure> {
-    if dir.is_file() {
-        return Err(Failure::input(anyhow!(
-            "output directory {} exists and is not a directory",
-            dir.display()
-        )));
-    }
     for f in families {
         if railwear_model::presets::by_name(f).is_none() {
             return Err(Failure::input(anyhow!(
@@ -26,10 +25,14 @@ pub fn run(dir: &Path, families: &[String]) -> Result<(), Failure> {
         }
     }
     let names: Vec<&str> = families.iter().map(String::as_str).collect();
+    // Checked before the experiments' minutes: the directory, its
+    // permissions and the free space (the figures, CSVs and report of both
+    // families take about REPRODUCE_BYTES).
+    let staged = StagedDir::begin(dir, "reproduce", &[], REPRODUCE_BYTES)?;
     let bar = progress_bar(0, "reproducing");
     let started = std::time::Instant::now();
     let result = reproduce(
-        dir,
+        staged.path(),
         &names,
         &ExperimentOptions::default(),
         &mut |label, n, nf| {
@@ -39,6 +42,7 @@ pub fn run(dir: &Path, families: &[String]) -> Result<(), Failure> {
         },
     )
     .map_err(Failure::run)?;
+    staged.commit().map_err(Failure::run)?;
     bar.finish_and_clear();
     let mut text = format!(
         "reproduced in {:.1} s: {} files in {}\n",

@@ -1,21 +1,25 @@
-//! `railwear simulate`: run a scenario, stream every output sample to CSV,
-//! and write the wear summary as JSON.
+//! `railwear simulate`: run a scenario, stream every output sample to CSV
+//! (or NumPy `.npy`), and write the wear summary as JSON; the two files are
+//! committed together (see [`StagedDir`]).
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::Path;
 
 use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
 use railwear_model::Plant;
 use railwear_ode::OdeSystem;
+use railwear_sim::output::{CsvWriter, NpyWriter, TimeseriesFormat};
 use railwear_sim::{Scenario, SimError, Summary, run_plant};
 
 use crate::SimulateArgs;
-use crate::atomic::{AtomicFile, CreatedDirs};
+use crate::atomic::{AtomicFile, StagedDir};
 use crate::failure::Failure;
 
-/// File name of the streamed samples inside the output directory.
+/// File name of the streamed samples inside the output directory (CSV).
 pub const TIMESERIES: &str = "timeseries.csv";
+/// File name of the streamed samples in the binary format (NumPy `.npy`).
+pub const NPY: &str = "timeseries.npy";
 /// File name of the summary inside the output directory.
 pub const SUMMARY: &str = "summary.json";
 
@@ -122,14 +126,33 @@ fn progress_bar() -> ProgressBar {
     bar
 }
 
-/// Runs the scenario, writing `DIR/timeseries.csv` and `DIR/summary.json`.
+/// Runs the scenario, writing `DIR/timeseries.csv` (or `.npy`) and
+/// `DIR/summary.json`, committed together.
 pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     let (scenario, plant) = prepare(a)?;
+    let format = match a.format {
+        crate::TimeseriesArg::Csv => TimeseriesFormat::Csv,
+        crate::TimeseriesArg::Npy => TimeseriesFormat::Npy,
+    };
+    let out = StagedDir::begin(
+        &a.out,
+        "simulate",
+        &[TIMESERIES, NPY, SUMMARY],
+        output_estimate(&scenario, &plant, format),
+    )?;
     // Everything is checked: from here on a failure is the run's.
-    let dirs = CreatedDirs::create(&a.out).map_err(Failure::run)?;
-    let ts_path = a.out.join(TIMESERIES);
-    let mut timeseries = AtomicFile::create(&ts_path).map_err(Failure::run)?;
-    write_header(&mut timeseries, &plant).map_err(|e| Failure::run(SimError::io(&ts_path, &e)))?;
+    let ts_path = out.path().join(format.file_name());
+    let mut file = AtomicFile::create(&ts_path).map_err(Failure::run)?;
+    let io_error = |e: std::io::Error| SimError::io(&ts_path, &e);
+    let names = plant.output_names();
+    let mut series = {
+        let w = file.writer().map_err(|e| Failure::run(io_error(e)))?;
+        match format {
+            TimeseriesFormat::Csv => CsvWriter::new(w, names).map(Series::Csv),
+            TimeseriesFormat::Npy => NpyWriter::new(w, names).map(Series::Npy),
+        }
+        .map_err(|e| Failure::run(io_error(e)))?
+    };
 
     let bar = progress_bar();
     bar.set_message(format!(
@@ -139,10 +162,11 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     let duration = scenario.run.duration;
     let mut last_tick = 0u64;
     let mut observer = |t: f64, outputs: &[f64]| -> Result<(), SimError> {
-        let w = timeseries
-            .writer()
-            .map_err(|e| SimError::io(&ts_path, &e))?;
-        write_row(w, t, outputs).map_err(|e| SimError::io(&ts_path, &e))?;
+        match &mut series {
+            Series::Csv(w) => w.row(t, outputs),
+            Series::Npy(w) => w.row(t, outputs),
+        }
+        .map_err(io_error)?;
         let tick = ((t / duration).clamp(0.0, 1.0) * PROGRESS_TICKS as f64) as u64;
         if tick != last_tick {
             last_tick = tick;
@@ -153,60 +177,42 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     let output = run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer));
     bar.finish_and_clear();
     let output = output.map_err(Failure::run)?;
-    timeseries.finish().map_err(Failure::run)?;
+    if let Series::Npy(w) = series {
+        w.finish().map_err(|e| Failure::run(io_error(e)))?;
+    }
+    file.commit().map_err(Failure::run)?;
 
-    let mut summary = AtomicFile::create(&a.out.join(SUMMARY)).map_err(Failure::run)?;
     let mut json = serde_json::to_string_pretty(&output.summary).map_err(Failure::run)?;
     json.push('\n');
-    summary
-        .writer()
-        .and_then(|w| w.write_all(json.as_bytes()))
-        .map_err(|e| Failure::run(SimError::io(summary.path(), &e)))?;
-    summary.finish().map_err(Failure::run)?;
-    // Both files are complete: put them in place together.
-    timeseries.commit().map_err(Failure::run)?;
-    summary.commit().map_err(Failure::run)?;
-    dirs.keep();
-    crate::print_stdout(&report(&output.summary, &a.out))
+    railwear_paper::write_atomic(&out.path().join(SUMMARY), json.as_bytes())
+        .map_err(Failure::run)?;
+    // Both files are complete: put the directory in place as a whole.
+    out.commit().map_err(Failure::run)?;
+    crate::print_stdout(&report(&output.summary, &a.out, format))
 }
 
-/// `t`, then every output name of the plant.
-fn write_header(file: &mut AtomicFile, plant: &Plant) -> std::io::Result<()> {
-    let w = file.writer()?;
-    w.write_all(b"t")?;
-    for name in plant.output_names() {
-        w.write_all(b",")?;
-        w.write_all(name.as_bytes())?;
-    }
-    w.write_all(b"\n")
+/// The time series writer of either format, on the temporary file's buffer.
+enum Series<'a> {
+    Csv(CsvWriter<&'a mut std::io::BufWriter<std::fs::File>>),
+    Npy(NpyWriter<&'a mut std::io::BufWriter<std::fs::File>>),
 }
 
-/// One sample, every value by [`write_number`].
-fn write_row(w: &mut impl Write, t: f64, outputs: &[f64]) -> std::io::Result<()> {
-    write_number(w, t)?;
-    for &v in outputs {
-        w.write_all(b",")?;
-        write_number(w, v)?;
-    }
-    w.write_all(b"\n")
-}
-
-/// Writes `v` as the shortest decimal that reads back as the same `f64`
-/// (Rust's `{}` and `{:e}` both give it): positional for magnitudes in
-/// [1e-4, 1e16) and for zero (`16625`, `0.004421177950951729`, `-0`),
-/// scientific outside (`1.8503873154113618e-7`), so that no value takes
-/// more than about 24 characters. The same run always writes the same bytes.
-fn write_number(w: &mut impl Write, v: f64) -> std::io::Result<()> {
-    let a = v.abs();
-    if a == 0.0 || (1e-4..1e16).contains(&a) || !a.is_finite() {
-        write!(w, "{v}")
-    } else {
-        write!(w, "{v:e}")
-    }
+/// An upper estimate of the output's size \[bytes\]: one row per sample,
+/// 25 bytes per CSV value (the longest shortest round trip and a comma) or
+/// 8 per binary value, and 1 MB for the summary.
+fn output_estimate(scenario: &Scenario, plant: &Plant, format: TimeseriesFormat) -> u64 {
+    let run = &scenario.run;
+    let rows = (run.duration * plant.speed() / run.output_spacing).ceil() + 2.0;
+    let per_value = match format {
+        TimeseriesFormat::Csv => 25.0,
+        TimeseriesFormat::Npy => 8.0,
+    };
+    let columns = (plant.output_names().len() + 1) as f64;
+    (rows * columns * per_value + 1e6).min(u64::MAX as f64) as u64
 }
 
 /// A few lines for stdout about what was written.
-fn report(s: &Summary, dir: &Path) -> String {
+fn report(s: &Summary, dir: &Path, format: TimeseriesFormat) -> String {
     let [lo, hi] = s.window;
     let mut text = format!(
         "{}: {} samples with {} ({} steps, {} rejected, {:.3} s)\n",
@@ -233,40 +239,8 @@ fn report(s: &Summary, dir: &Path) -> String {
     }
     text.push_str(&format!(
         "wrote {} and {}\n",
-        dir.join(TIMESERIES).display(),
+        dir.join(format.file_name()).display(),
         dir.join(SUMMARY).display()
     ));
     text
-}
-
-#[cfg(test)]
-mod tests {
-    use super::write_number;
-
-    fn text(v: f64) -> String {
-        let mut b = Vec::new();
-        write_number(&mut b, v).unwrap();
-        String::from_utf8(b).unwrap()
-    }
-
-    /// Every value reads back bit for bit, in at most 24 characters
-    /// (sign, 17 significant digits, point, `e-308`).
-    #[test]
-    fn numbers_round_trip_and_stay_short() {
-        let mut x = 0.123_456_789_f64;
-        let mut values = vec![0.0, -0.0, 1.0, 16625.0, 1e-4, 9.99e-5, 1e16, 1e300, 5e-324];
-        for _ in 0..2000 {
-            // A deterministic spread over many magnitudes and both signs.
-            x = (x * 7919.0 + 0.271).fract();
-            values.push((x - 0.5) * 10f64.powi((x * 600.0) as i32 - 300));
-        }
-        for v in values {
-            let s = text(v);
-            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
-            assert!(s.len() <= 24, "{s}");
-        }
-        assert_eq!(text(16625.0), "16625");
-        assert_eq!(text(1.8503873154113618e-7), "1.8503873154113618e-7");
-        assert_eq!(text(f64::INFINITY), "inf");
-    }
 }

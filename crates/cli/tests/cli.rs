@@ -392,7 +392,11 @@ fn simulate_twice_gives_identical_files_and_overwrites_atomically() {
         .collect();
     assert_eq!(
         names,
-        BTreeSet::from(["summary.json".to_string(), "timeseries.csv".to_string()])
+        BTreeSet::from([
+            ".railwear-output".to_string(),
+            "summary.json".to_string(),
+            "timeseries.csv".to_string()
+        ])
     );
 }
 

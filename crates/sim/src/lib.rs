@@ -17,6 +17,7 @@
 
 mod error;
 mod optimise;
+pub mod output;
 mod run;
 mod scenario;
 
