@@ -342,7 +342,8 @@ fn simulate_dopri5_and_cvode_agree_over_the_full_run() {
             rows += 1;
         }
         assert_eq!(rows, 7501);
-        assert_eq!(dir.join(method).read_dir().unwrap().count(), 2);
+        // The two files and the marker of a committed railwear output.
+        assert_eq!(dir.join(method).read_dir().unwrap().count(), 3);
         maxima.push(s["abrasion"]["max"].as_f64().unwrap());
     }
     // Both at the scenario's rtol = 1e-8: the window maximum of |w| agrees

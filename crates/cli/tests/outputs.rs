@@ -79,20 +79,25 @@ fn names(dir: &Path) -> BTreeSet<String> {
         .collect()
 }
 
-/// A short E4 run (751 samples) into `out`, with extra arguments.
-fn simulate<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+/// An E4 run of `duration` seconds at 1 mm into `out`, with extra arguments.
+fn simulate_for<'a>(duration: &'a str, out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut a = vec![
         "simulate",
         "--scenario",
         "paper-e4",
         "--duration",
-        "0.05",
+        duration,
         "--output-spacing",
         "0.001",
     ];
     a.extend_from_slice(extra);
     a.extend_from_slice(&["--out", out]);
     a
+}
+
+/// A short E4 run (751 samples) into `out`, with extra arguments.
+fn simulate<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    simulate_for("0.05", out, extra)
 }
 
 /// The id of a process that has exited (and is not reused this soon: Linux
@@ -167,7 +172,7 @@ fn a_run_killed_mid_write_leaves_the_previous_output_whole_and_the_next_run_clea
     assert!(staging.exists(), "the killed run's staging directory");
 
     // The next run into the same --out removes what the killed one left.
-    ok(&railwear(&dir.0, &simulate("out", &["--duration", "0.02"])));
+    ok(&railwear(&dir.0, &simulate_for("0.02", "out", &[])));
     assert_eq!(names(&dir.0), BTreeSet::from(["out".to_string()]));
     assert_eq!(csv_rows(&dir.join("out/timeseries.csv")), 301);
 }
@@ -219,6 +224,8 @@ fn a_previous_output_left_aside_by_a_killed_swap_is_restored() {
             "rk4",
             "--dt",
             "0.02",
+            "--output-spacing",
+            "0.3",
             "--duration",
             "5",
             "--out",
@@ -265,14 +272,42 @@ fn a_directory_holding_other_files_is_refused_and_kept() {
     assert_eq!(names(&dir.0), BTreeSet::from(["mine".to_string()]));
 }
 
+/// Bytes free on the file system holding `dir`, as `df` reports them.
+fn free_bytes(dir: &Path) -> u64 {
+    let o = Command::new("df")
+        .args(["-B1", "--output=avail"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .nth(1)
+        .and_then(|l| l.trim().parse().ok())
+        .unwrap()
+}
+
 #[test]
 fn an_output_larger_than_the_free_space_is_refused_before_the_run() {
-    let dir = TempDir::new("space");
-    // 1e7 s at 15 m/s and 1 mm: 1.5e11 rows, petabytes of CSV.
-    let o = railwear(&dir.0, &simulate("big", &["--duration", "1e7"]));
+    // 6000 s at 15 m/s and 1 mm: 9e7 rows (under the 1e8 samples a run may
+    // have) of 27 columns, estimated at 25 bytes a value: 63 GB. Run where
+    // less than that is free (the temporary directory, else /dev/shm).
+    let mut dir = TempDir::new("space");
+    if free_bytes(&dir.0) > 60_000_000_000 {
+        let shm = PathBuf::from("/dev/shm").join(dir.0.file_name().unwrap());
+        fs::create_dir_all(&shm).unwrap();
+        assert!(
+            free_bytes(&shm) < 60_000_000_000,
+            "no file system with less than 60 GB free to test on"
+        );
+        drop(std::mem::replace(&mut dir, TempDir(shm)));
+    }
+    let o = railwear(&dir.0, &simulate_for("6000", "big", &[]));
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("free"), "{e}");
+    assert!(
+        e.starts_with("error: not enough free space for --out big"),
+        "{e}"
+    );
     assert!(names(&dir.0).is_empty(), "{:?}", names(&dir.0));
 }
 

@@ -1,0 +1,87 @@
+//! The cost of a run's time series: one E4 simulation (`paper-e4`, 0.5 s,
+//! 7.5 m, an output sample every millimetre: 7,501 rows of 27 columns) with
+//! its samples discarded, written as CSV (shortest round-trip decimals), and
+//! written as NumPy `.npy`, each to a file in the system's temporary
+//! directory through one 64 KiB buffered writer, as `railwear simulate`
+//! does (without its final fsync and renames).
+//!
+//! The share of a run spent on output is (written - discarded) / written.
+//!
+//! ```text
+//! cargo bench --bench output
+//! ```
+// Benchmark code: a run that fails is a failed benchmark.
+#![allow(clippy::expect_used)]
+
+use std::fs::File;
+use std::hint::black_box;
+use std::io::{BufWriter, Write};
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use railwear_model::Plant;
+use railwear_sim::output::{CsvWriter, NpyWriter};
+use railwear_sim::{Scenario, SimError, run_plant};
+
+fn e4() -> (Scenario, Plant) {
+    let scenario = Scenario::builtin("paper-e4").expect("paper-e4 is built in");
+    assert!((scenario.run.output_spacing - 0.001).abs() < 1e-15);
+    let plant = Plant::new(&scenario.model).expect("the paper-e4 plant");
+    (scenario, plant)
+}
+
+fn io(e: std::io::Error) -> SimError {
+    SimError::io(std::path::Path::new("bench"), &e)
+}
+
+fn simulate_e4(c: &mut Criterion) {
+    let (scenario, plant) = e4();
+    let names = plant.output_names();
+    let path = std::env::temp_dir().join(format!("railwear-bench-output-{}", std::process::id()));
+    let mut g = c.benchmark_group("simulate_e4_1mm");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+
+    g.bench_function("discarded", |b| {
+        b.iter(|| {
+            let mut rows = 0usize;
+            let mut observer = |_t: f64, o: &[f64]| -> Result<(), SimError> {
+                rows += o.len();
+                Ok(())
+            };
+            let out = run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+                .expect("E4 runs");
+            black_box((out.summary.abrasion.max, rows))
+        });
+    });
+
+    g.bench_function("csv", |b| {
+        b.iter(|| {
+            let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
+            let mut w = CsvWriter::new(file, names).expect("header");
+            let mut observer = |t: f64, o: &[f64]| w.row(t, o).map_err(io);
+            let out = run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+                .expect("E4 runs");
+            w.into_inner().flush().expect("flush");
+            black_box(out.summary.abrasion.max)
+        });
+    });
+
+    g.bench_function("npy", |b| {
+        b.iter(|| {
+            let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
+            let mut w = NpyWriter::new(file, names).expect("header");
+            let mut observer = |t: f64, o: &[f64]| w.row(t, o).map_err(io);
+            let out = run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+                .expect("E4 runs");
+            w.finish().expect("npy header").flush().expect("flush");
+            black_box(out.summary.abrasion.max)
+        });
+    });
+    g.finish();
+    let _ = std::fs::remove_file(&path);
+}
+
+criterion_group!(benches, simulate_e4);
+criterion_main!(benches);
