@@ -234,6 +234,7 @@ def railwear_run(railwear, scenario, out):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--railwear", default="target/release/railwear")
+    ap.add_argument("--timed", help="the binary to time [default: --railwear]; waited for if it is still being built")
     ap.add_argument("--scenario", default="paper-e4")
     ap.add_argument("--repeats", type=int, default=5, help="railwear runs (best counts)")
     ap.add_argument("--budget", type=float, default=60.0, help="seconds per scipy solve before a method is dropped")
@@ -271,10 +272,14 @@ def main():
                     results.append((s, method, rtol, nfev, err))
                     break
 
+        timed = a.timed or a.railwear
+        waited = time.monotonic()
+        while not os.path.exists(timed) and time.monotonic() - waited < 1800:
+            time.sleep(5)
         times = []
         summary = None
         for i in range(a.repeats):
-            s, summary = railwear_run(a.railwear, a.scenario, os.path.join(work, "rw"))
+            s, summary = railwear_run(timed, a.scenario, os.path.join(work, "rw"))
             times.append(s)
         rw = min(times)
         rw_max = summary["abrasion"]["max"]

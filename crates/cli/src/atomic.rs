@@ -264,16 +264,16 @@ impl StagedDir {
             command,
             parents: Some(parents),
         };
-        if let Some(free) = free_bytes(&parent) {
-            if free < need_bytes {
-                return Err(Failure::input(anyhow::anyhow!(
-                    "not enough free space for --out {}: the output needs about {:.1} MB, \
-                     {:.1} MB are free on its file system",
-                    target.display(),
-                    need_bytes as f64 / 1e6,
-                    free as f64 / 1e6
-                )));
-            }
+        if let Some(free) = free_bytes(&parent)
+            && free < need_bytes
+        {
+            return Err(Failure::input(anyhow::anyhow!(
+                "not enough free space for --out {}: the output needs about {:.1} MB, \
+                 {:.1} MB are free on its file system",
+                target.display(),
+                need_bytes as f64 / 1e6,
+                free as f64 / 1e6
+            )));
         }
         Ok(staged)
     }

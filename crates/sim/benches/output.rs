@@ -8,7 +8,7 @@
 //! The share of a run spent on output is (written - discarded) / written.
 //!
 //! ```text
-//! cargo bench --bench output
+//! cargo bench -p railwear-sim --bench output
 //! ```
 // Benchmark code: a run that fails is a failed benchmark.
 #![allow(clippy::expect_used)]
