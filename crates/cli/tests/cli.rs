@@ -342,7 +342,8 @@ fn simulate_dopri5_and_cvode_agree_over_the_full_run() {
             rows += 1;
         }
         assert_eq!(rows, 7501);
-        assert_eq!(dir.join(method).read_dir().unwrap().count(), 2);
+        // The two files and the marker of a committed railwear output.
+        assert_eq!(dir.join(method).read_dir().unwrap().count(), 3);
         maxima.push(s["abrasion"]["max"].as_f64().unwrap());
     }
     // Both at the scenario's rtol = 1e-8: the window maximum of |w| agrees
@@ -392,7 +393,11 @@ fn simulate_twice_gives_identical_files_and_overwrites_atomically() {
         .collect();
     assert_eq!(
         names,
-        BTreeSet::from(["summary.json".to_string(), "timeseries.csv".to_string()])
+        BTreeSet::from([
+            ".railwear-output".to_string(),
+            "summary.json".to_string(),
+            "timeseries.csv".to_string()
+        ])
     );
 }
 
