@@ -6,9 +6,7 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
-use railwear_model::Plant;
-use railwear_ode::OdeSystem;
-use railwear_sim::{Scenario, SimError, Summary, run_plant};
+use railwear_sim::{Scenario, ScenarioPlant, SimError, Summary, run_built};
 
 use crate::SimulateArgs;
 use crate::atomic::{AtomicFile, CreatedDirs};
@@ -35,8 +33,9 @@ fn positive_flag(flag: &str, value: Option<f64>) -> Result<Option<f64>, Failure>
 /// The scenario with the command line's run settings applied, checked as
 /// far as it can be without running it: the flags, the integrator's
 /// availability, the plant built from the model, the run settings and the
-/// integrator options. Returns the scenario and its plant.
-fn prepare(a: &SimulateArgs) -> Result<(Scenario, Plant), Failure> {
+/// integrator options. Returns the scenario and its plant (the flexible
+/// track's FE plant when the model has `[model.track.flexible]`).
+fn prepare(a: &SimulateArgs) -> Result<(Scenario, ScenarioPlant), Failure> {
     let mut scenario = crate::load_scenario(&a.scenario)?;
     let rtol = positive_flag("--rtol", a.rtol)?;
     let atol = positive_flag("--atol", a.atol)?;
@@ -97,8 +96,18 @@ fn prepare(a: &SimulateArgs) -> Result<(Scenario, Plant), Failure> {
             a.out.display()
         )));
     }
-    let plant = crate::build_plant(&scenario, &a.scenario)?;
+    let lumped = crate::build_plant(&scenario, &a.scenario)?;
     scenario.validate_run().map_err(Failure::input)?;
+    let plant = if scenario.model.track.flexible.is_some() {
+        ScenarioPlant::new(&scenario).map_err(|e| {
+            Failure::input(anyhow::Error::new(e).context(format!("[model] of {}", a.scenario)))
+        })?
+    } else {
+        ScenarioPlant::Lumped(lumped)
+    };
+    plant
+        .check_integrator(&scenario.run)
+        .map_err(Failure::input)?;
     scenario
         .run
         .integrator
@@ -150,7 +159,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
         }
         Ok(())
     };
-    let output = run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer));
+    let output = run_built(&scenario.name, &plant, &scenario.run, Some(&mut observer));
     bar.finish_and_clear();
     let output = output.map_err(Failure::run)?;
     timeseries.finish().map_err(Failure::run)?;
@@ -170,11 +179,12 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     crate::print_stdout(&report(&output.summary, &a.out))
 }
 
-/// `t`, then every output name of the plant.
-fn write_header(file: &mut AtomicFile, plant: &Plant) -> std::io::Result<()> {
+/// `t`, then every output name the run records (on the flexible track all
+/// but the track's nodal states).
+fn write_header(file: &mut AtomicFile, plant: &ScenarioPlant) -> std::io::Result<()> {
     let w = file.writer()?;
     w.write_all(b"t")?;
-    for name in plant.output_names() {
+    for name in plant.recorded_output_names() {
         w.write_all(b",")?;
         w.write_all(name.as_bytes())?;
     }

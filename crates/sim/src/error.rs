@@ -64,6 +64,36 @@ pub enum SimError {
     /// The optimiser rejected its settings (bounds, budget).
     #[error("optimiser: {0}")]
     Optimiser(#[from] railwear_mcs::McsError),
+    /// The flexible track is too short for the run: the wheel's path must
+    /// keep [`END_MARGIN_BAYS`](crate::END_MARGIN_BAYS) bays from each end.
+    #[error(
+        "`track.flexible.bays` = {bays} is too few for the run: the wheel travels {distance} m \
+         (run.duration x speed), which needs at least {needed} bays (the path plus \
+         {margin} bays at each end); give more bays or a shorter run.duration",
+        margin = crate::END_MARGIN_BAYS
+    )]
+    FlexibleTrackTooShort {
+        /// Bays of the track.
+        bays: usize,
+        /// Bays needed.
+        needed: usize,
+        /// Distance the wheel travels \[m\].
+        distance: f64,
+    },
+    /// A dense-matrix integrator asked for a plant too large for it.
+    #[error(
+        "`run.integrator.method` = {method} would factor a dense {states} x {states} matrix \
+         (more than {max} states are refused): use radau5 (sparse LU), cvode with \
+         --linear-solver klu, band or gmres, or an explicit method (dopri5, rk4)"
+    )]
+    DenseTooLarge {
+        /// The integrator.
+        method: &'static str,
+        /// States of the plant.
+        states: usize,
+        /// Largest number of states allowed on the dense path.
+        max: usize,
+    },
     /// An observer (such as an output writer) stopped the run.
     #[error("{0}")]
     Observer(String),

@@ -16,11 +16,16 @@
 //! ```
 
 mod error;
+mod flexible;
 mod optimise;
 mod run;
 mod scenario;
 
 pub use error::SimError;
+pub use flexible::{
+    DeviceForce, END_MARGIN_BAYS, FlexibleSummary, ScenarioPlant, placement_for_run, run_built,
+    run_flexible, wheel_start,
+};
 pub use optimise::{
     Case, GainEvaluation, LONG_WAVES, OptimiseOutput, SHORT_WAVES_SPLIT, optimise_gain,
 };
@@ -29,6 +34,6 @@ pub use run::{
     tabulate_for_run,
 };
 pub use scenario::{
-    IntegratorSpec, OptimiseSpec, RunSpec, SCENARIOS, Scenario, e7_gain_bounds, experiment,
-    with_gain,
+    FLEXIBLE_BAYS, FLEXIBLE_ELEMENTS_PER_BAY, FLEXIBLE_WINDOW, IntegratorSpec, OptimiseSpec,
+    RunSpec, SCENARIOS, Scenario, e7_gain_bounds, experiment, window_sleepers, with_gain,
 };

@@ -39,8 +39,13 @@ pub struct WindowSeries {
     pub abrasion: Vec<f64>,
     /// Wear number W = -T_c s [J/m].
     pub wear_number: Vec<f64>,
-    /// Device current i_act \[A\] (zero without device).
+    /// Device current i_act \[A\] (zero without device; empty on the
+    /// flexible track, whose devices sit at single sleepers).
     pub current: Vec<f64>,
+    /// Rail deflection under the wheel w_c \[m\] (flexible track only;
+    /// empty on the lumped track).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rail_deflection: Vec<f64>,
 }
 
 /// What a run measured.
@@ -85,6 +90,9 @@ pub struct Summary {
     pub statistics: Statistics,
     /// Wall-clock time of the integration \[s\] (not reproducible, by nature).
     pub wall_time_s: f64,
+    /// The flexible track's own measures (absent on the lumped track).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible: Option<crate::FlexibleSummary>,
 }
 
 /// Receives every output sample `(t, outputs)` of a run, in order; an error
@@ -100,8 +108,11 @@ pub struct RunOutput {
     pub window: WindowSeries,
 }
 
-/// Runs `scenario`; `observer`, when given, receives every output sample
-/// `(t, outputs)` in order (outputs named by [`Plant::output_names`]).
+/// Runs `scenario` (on the flexible track's FE plant when its model has
+/// `[model.track.flexible]`); `observer`, when given, receives every output
+/// sample `(t, outputs)` in order (outputs named by
+/// [`ScenarioPlant::recorded_output_names`](crate::ScenarioPlant::recorded_output_names):
+/// [`Plant::output_names`] on the lumped track).
 ///
 /// # Errors
 /// Invalid parameters or run settings, an integrator failure, or the
@@ -111,8 +122,8 @@ pub fn run_scenario(
     observer: Option<Observer<'_>>,
 ) -> Result<RunOutput, SimError> {
     scenario.validate_run()?;
-    let plant = Plant::new(&scenario.model)?;
-    run_plant(&scenario.name, &plant, &scenario.run, observer)
+    let plant = crate::ScenarioPlant::new(scenario)?;
+    crate::run_built(&scenario.name, &plant, &scenario.run, observer)
 }
 
 /// The output grid of a run: the number of samples and their spacing in
@@ -288,6 +299,7 @@ pub fn run_plant(
         irregularity_range: range(&series.h),
         statistics: integrator.statistics(),
         wall_time_s,
+        flexible: None,
     };
     Ok(RunOutput {
         summary,

@@ -151,7 +151,7 @@ pub struct Scenario {
 /// [`presets::NAMES`]) its E4 run under the family's name, and E3 to E7
 /// (E7's passive reference as `-e7-passive`); and the flexible track's
 /// experiments (TRACK.md section 5).
-pub const SCENARIOS: [&str; 29] = [
+pub const SCENARIOS: [&str; 32] = [
     "paper",
     "paper-e3",
     "paper-e4",
@@ -181,6 +181,9 @@ pub const SCENARIOS: [&str; 29] = [
     "extended-defaults-e7",
     "extended-defaults-e7-passive",
     "flexible-f1",
+    "flexible-f2",
+    "flexible-f2-39",
+    "flexible-f3",
 ];
 
 /// `device` with acceleration feedback at gain `gain` \[kg\].
@@ -248,6 +251,98 @@ pub fn e7_gain_bounds(model: &ModelSpec) -> [f64; 2] {
     [-k, k]
 }
 
+/// Bays of the flexible experiments' track (the wheel's path plus
+/// [`END_MARGIN_BAYS`](crate::END_MARGIN_BAYS) at each end, with room to
+/// spare; the window's results converge with the length:
+/// `crates/sim/tests/flexible.rs`).
+pub const FLEXIBLE_BAYS: usize = 24;
+/// Rail elements per bay of the flexible experiments (TRACK.md's 10: the
+/// pinned-pinned frequency within 0.2 % of the converged one).
+pub const FLEXIBLE_ELEMENTS_PER_BAY: usize = 10;
+/// The flexible experiments' evaluation window \[m\] of the run: 2.5 bays
+/// after a start transient of one bay.
+pub const FLEXIBLE_WINDOW: [f64; 2] = [0.6, 2.1];
+
+/// The flexible track's time-domain experiments (TRACK.md section 5):
+/// `flexible-f2` at 15 m/s, `flexible-f2-39` at 39 m/s (140 km/h), the
+/// `flexible` preset's extended wheelset and DB irregularity on TRACK.md's
+/// track; `flexible-f3` the 15 m/s run with a semi-active device under every
+/// sleeper of the window, its acceleration-feedback gain optimised by MCS.
+fn flexible_experiment(name: &str) -> Option<Scenario> {
+    let (speed, devices, description) = match name {
+        "flexible-f2" => (
+            15.0,
+            false,
+            "F2 (TRACK.md 5): the flexible track (full FE) at 15 m/s, DB irregularity",
+        ),
+        "flexible-f2-39" => (
+            39.0,
+            false,
+            "F2 (TRACK.md 5): the flexible track (full FE) at 39 m/s (140 km/h), DB irregularity",
+        ),
+        "flexible-f3" => (
+            15.0,
+            true,
+            "F3 (TRACK.md 5): semi-active devices at every sleeper of the window, \
+             acceleration feedback on each sleeper, gain optimised by MCS",
+        ),
+        _ => return None,
+    };
+    let mut model = presets::flexible();
+    model.speed = speed;
+    let spec = model.track.flexible.as_mut()?;
+    spec.bays = FLEXIBLE_BAYS;
+    spec.elements_per_bay = FLEXIBLE_ELEMENTS_PER_BAY;
+    let [a, b] = FLEXIBLE_WINDOW;
+    let duration = b / speed;
+    let mut run = RunSpec {
+        duration,
+        output_spacing: 1e-3,
+        window: FLEXIBLE_WINDOW,
+        integrator: IntegratorSpec::adaptive(Method::Radau5, 1e-5),
+    };
+    run.integrator.atol = None;
+    let mut optimise = None;
+    if devices {
+        let device = presets::device("extended")?;
+        let sleepers = window_sleepers(spec, speed, duration, [a, b]).ok()?;
+        spec.devices = vec![railwear_model::flexible::SleeperDevicesSpec::new(
+            sleepers,
+            device.clone(),
+        )];
+        let k =
+            1.25 * device.damping_max * spec.sleeper_spacing / (2.0 * std::f64::consts::PI * speed);
+        optimise = Some(OptimiseSpec::new([-k, k], 0));
+    }
+    Some(Scenario {
+        name: name.to_string(),
+        description: description.to_string(),
+        run,
+        optimise,
+        model,
+    })
+}
+
+/// The sleepers under the evaluation window `[a, b]` (distance run \[m\])
+/// of a run of `duration` at `speed` on the flexible track `spec`, with the
+/// wheel placed by [`wheel_start`](crate::wheel_start), and one more
+/// sleeper on each side (end sleepers excluded).
+///
+/// # Errors
+/// As [`wheel_start`](crate::wheel_start).
+pub fn window_sleepers(
+    spec: &railwear_model::flexible::FlexibleTrackSpec,
+    speed: f64,
+    duration: f64,
+    window: [f64; 2],
+) -> Result<Vec<usize>, SimError> {
+    let d = spec.sleeper_spacing;
+    let x0 = crate::wheel_start(spec.bays, d, duration * speed)?;
+    let lo = ((x0 + window[0]) / d).floor() as usize;
+    let hi = ((x0 + window[1]) / d).ceil() as usize;
+    Ok((lo.saturating_sub(1).max(1)..=(hi + 1).min(spec.bays - 1)).collect())
+}
+
 impl Scenario {
     /// A scenario built in code.
     #[must_use]
@@ -279,6 +374,9 @@ impl Scenario {
                 optimise: None,
                 model: presets::flexible(),
             });
+        }
+        if let Some(s) = flexible_experiment(name) {
+            return Some(s);
         }
         // The longest family name that the scenario name starts with.
         let family = presets::NAMES

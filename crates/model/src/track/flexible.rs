@@ -25,7 +25,9 @@ pub use assembly::{
     StaticDeflection, StaticSolver, multiply,
 };
 pub use element::{BeamElement, BeamSection, ElementMatrix};
-pub use fe_plant::{FlexiblePlant, MAX_DENSE_JACOBIAN_STATES, MassModel, WheelPlacement};
+pub use fe_plant::{
+    FlexiblePlant, MAX_DENSE_JACOBIAN_STATES, MassModel, TrackPower, WheelPlacement,
+};
 pub use receptance::{Receptance, ReceptancePoint, ReceptanceSolver, frequency_grid, receptance};
 pub use sparse_lu::SparseLu;
 pub use spec::{

@@ -1017,6 +1017,119 @@ impl FlexiblePlant {
         Ok(())
     }
 
+    /// Typical magnitude of each state, to scale absolute tolerances with:
+    /// the track's displacements (rail deflection, sleeper and ballast mass)
+    /// and the wheelset's modes `|w_P|`, the static rail deflection under P
+    /// \[m\]; the rail's rotations `|w_P| / d` \[rad\] (the deflection
+    /// changes over about a bay); velocities those times `2 pi 500 Hz`; the
+    /// torsional states as in [`Plant::state_scales`](crate::Plant::state_scales)
+    /// (the rate whose creepage equals the pre-load's, `eps0 v / r`
+    /// \[rad/s\], angles that over `2 pi f`); device currents `i_max` \[A\].
+    #[must_use]
+    pub fn state_scales(&self) -> Vec<f64> {
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let z = self.w_p.abs().max(f64::MIN_POSITIVE);
+        let rot = z / self.track.params().sleeper_spacing;
+        let omega = two_pi * 500.0;
+        let mut scales = vec![0.0; self.dim];
+        for k in 0..self.n {
+            let s = match self.track.dofs().dof(k) {
+                Some(super::Dof::Rotation(_)) => rot,
+                _ => z,
+            };
+            scales[k] = s;
+            scales[self.n + k] = s * omega;
+        }
+        for i in 0..self.vertical.len() {
+            scales[self.wheel0 + 2 * i] = z;
+            scales[self.wheel0 + 2 * i + 1] = z * omega;
+        }
+        let eps = if self.eps0 > 0.0 {
+            self.eps0
+        } else {
+            self.load / self.creep.f11()
+        };
+        let rate = eps * self.speed / self.radius;
+        for (j, m) in self.torsional.iter().enumerate() {
+            scales[self.torsion0 + 2 * j] = rate / (two_pi * m.frequency());
+            scales[self.torsion0 + 2 * j + 1] = rate;
+        }
+        for (j, d) in self.devices.iter().enumerate() {
+            scales[self.current0 + j] = d.device.current_max;
+        }
+        scales
+    }
+
+    /// The track's energy and the powers acting on it at `(t, y)`: the
+    /// terms of `d/dt (1/2 u^T M u + 1/2 q^T K q) = -u^T C u - N N(s)^T u -
+    /// sum_j F_act,j u_sj` (the track's equation of motion multiplied by
+    /// `u`), with `M` the plant's own mass model (lumped or consistent). A
+    /// run's energy balance integrates them over time.
+    ///
+    /// # Errors
+    /// [`ModelError::Length`] for a state of the wrong length; the wheel off
+    /// the rail as [`ModelError::OutOfRange`] with key `x_w`.
+    pub fn track_power(&self, t: f64, y: &[f64]) -> Result<TrackPower, ModelError> {
+        if y.len() != self.dim {
+            return Err(ModelError::Length {
+                what: "state",
+                expected: self.dim,
+                got: y.len(),
+            });
+        }
+        let n = self.n;
+        let (q, u) = (&y[..n], &y[n..2 * n]);
+        let pattern = self.track.pattern();
+        let mut kq = vec![0.0; n];
+        super::multiply(pattern, &self.stiffness, q, &mut kq);
+        let mut cu = vec![0.0; n];
+        super::multiply(pattern, &self.damping, u, &mut cu);
+        let strain = 0.5 * dot(q, &kq);
+        let kinetic = match self.mass_model {
+            MassModel::Lumped => {
+                0.5 * u
+                    .iter()
+                    .zip(&self.inverse_mass)
+                    .map(|(v, m)| v * v / m)
+                    .sum::<f64>()
+            }
+            MassModel::Consistent => {
+                let mut mu = vec![0.0; n];
+                super::multiply(pattern, self.track.mass(), u, &mut mu);
+                0.5 * dot(u, &mu)
+            }
+        };
+        let p = self
+            .contact_point(t, y, Branch::Right, false)
+            .map_err(|_| ModelError::OutOfRange {
+                key: "x_w".into(),
+                value: self.wheel_position(t),
+                valid: "a wheel position on the rail, in [0, n_bays d] m",
+            })?;
+        let mut rail_velocity = 0.0;
+        for a in 0..4 {
+            if let Some(k) = p.dofs[a] {
+                rail_velocity += p.shape[a] * u[k];
+            }
+        }
+        let device: f64 = self
+            .devices
+            .iter()
+            .enumerate()
+            .map(|(j, d)| {
+                let (b, _) = d.device.damping(y[self.current0 + j]);
+                b * u[d.dof] * u[d.dof]
+            })
+            .sum();
+        Ok(TrackPower {
+            kinetic,
+            strain,
+            dissipation: dot(u, &cu),
+            contact: -p.normal.force * rail_velocity,
+            devices: device,
+        })
+    }
+
     /// The element under the wheel at `t` \[s\] (the Jacobian pattern's key).
     ///
     /// # Errors
@@ -1039,6 +1152,30 @@ impl FlexiblePlant {
         let y = vec![0.0; self.dim];
         self.pattern_for(t, &y)
     }
+}
+
+/// The flexible track's energy and the powers on it at one instant
+/// ([`FlexiblePlant::track_power`]): `d(kinetic + strain)/dt = contact -
+/// dissipation - devices`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrackPower {
+    /// Kinetic energy of the track `1/2 u^T M u` \[J\].
+    pub kinetic: f64,
+    /// Strain energy of rail, pads and ballast `1/2 q^T K q` \[J\] (zero in
+    /// the unloaded position).
+    pub strain: f64,
+    /// Power dissipated by the pads', ballast's (and rail's) viscous
+    /// damping `u^T C u` \[W\] (>= 0).
+    pub dissipation: f64,
+    /// Power of the wheel's normal force on the rail `-N N(s)^T u` \[W\]
+    /// (the force acts downward on the rail through the shape functions).
+    pub contact: f64,
+    /// Power taken out by the semi-active devices `sum_j F_act,j u_sj` \[W\] (>= 0).
+    pub devices: f64,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 fn find(names: &[String], name: &str, kind: &'static str) -> Result<usize, ModelError> {

@@ -91,6 +91,15 @@ pub struct SleeperDevicesSpec {
     pub device: DeviceSpec,
 }
 
+impl SleeperDevicesSpec {
+    /// The device `device` at each of the sleepers `sleepers` (indices `j`,
+    /// the sleeper at `x_j = j d`).
+    #[must_use]
+    pub fn new(sleepers: Vec<usize>, device: DeviceSpec) -> Self {
+        Self { sleepers, device }
+    }
+}
+
 /// The flexible, discretely supported track of TRACK.md: one rail of
 /// Rayleigh-Timoshenko elements on pads, sleepers and ballast. Values in SI
 /// units; the ranges are TRACK.md section 3's (a parameter there without a

@@ -1,0 +1,366 @@
+//! Runs on the flexible track (TRACK.md): a scenario whose model has a
+//! `[model.track.flexible]` table runs the full finite-element plant
+//! ([`FlexiblePlant`]) instead of the lumped segments, with the same
+//! sampling along the track and the same wear summary in the window.
+//!
+//! The wheel's path `[x_0, x_0 + v T]` is placed in the middle of the rail,
+//! starting at a mid-span (where the static reference `w_P` is taken, so a
+//! smooth rail starts in equilibrium with `N = P`); it must keep
+//! [`END_MARGIN_BAYS`] bays from each clamped end. `xi = v t` is the
+//! distance run, as on the lumped track, so a window `[a, b]` means the
+//! same stretch of the run on either track.
+
+use std::time::Instant;
+
+use railwear_methods::{LinearSolver, Method};
+use railwear_model::flexible::{
+    FlexiblePlant, FlexibleTrack, MAX_DENSE_JACOBIAN_STATES, MassModel, WheelPlacement,
+};
+use railwear_model::measures::{Spectrum, WindowAccumulator};
+use railwear_model::{ModelError, Plant};
+use railwear_ode::{OdeSystem, solve};
+use serde::{Deserialize, Serialize};
+
+use crate::run::{SHORT_WAVES, Summary, WindowSeries};
+use crate::{Observer, RunOutput, RunSpec, Scenario, SimError};
+
+/// Bays the wheel's path keeps from each clamped end of the rail: the
+/// reflections of the ends then arrive damped (the window's results converge
+/// with `n_bays`: `crates/sim/tests/flexible.rs`).
+pub const END_MARGIN_BAYS: usize = 6;
+
+/// The plant a scenario runs on: the lumped segments, or the flexible
+/// track's full FE plant when the model has `[model.track.flexible]`.
+#[derive(Debug, Clone)]
+#[non_exhaustive]
+pub enum ScenarioPlant {
+    /// The lumped 3-DOF/extended plant of MODEL.md.
+    Lumped(Plant),
+    /// The flexible track's full FE plant (TRACK.md 1.6).
+    Flexible(Box<FlexiblePlant>),
+}
+
+/// What a run on the flexible track measured beyond the lumped summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub struct FlexibleSummary {
+    /// Number of states of the plant.
+    pub states: usize,
+    /// Track degrees of freedom (rail nodes, sleepers, ballast masses).
+    pub track_dofs: usize,
+    /// Bays n_bays of the rail.
+    pub bays: usize,
+    /// Rail elements per bay ne.
+    pub elements_per_bay: usize,
+    /// Where the wheel starts, `x_0` \[m\] along the rail (a mid-span).
+    pub wheel_start: f64,
+    /// Static rail deflection under P at the start, `w_P` \[m\] (negative: down).
+    pub reference_deflection: f64,
+    /// Smallest and largest rail deflection under the wheel `w_c` in the window \[m\].
+    pub rail_deflection_range: [f64; 2],
+    /// Each device in the order of its states: its sleeper, and the max and
+    /// RMS of its force `F_act` over the window \[N\].
+    pub devices: Vec<DeviceForce>,
+    /// Simulated time over wall time [-] (not reproducible, by nature).
+    pub real_time_factor: f64,
+}
+
+/// A device's force over the evaluation window.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DeviceForce {
+    /// The sleeper j (at `x_j = j d`).
+    pub sleeper: usize,
+    /// Max of |F_act| in the window \[N\].
+    pub max: f64,
+    /// RMS of F_act in the window \[N\].
+    pub rms: f64,
+}
+
+/// Where the wheel starts for a run of `distance` metres on a rail of
+/// `bays` bays of `spacing` metres: the path centred on the rail, starting
+/// at a mid-span \[m\].
+///
+/// # Errors
+/// [`SimError::FlexibleTrackTooShort`] when the path does not keep
+/// [`END_MARGIN_BAYS`] bays from each end.
+pub fn wheel_start(bays: usize, spacing: f64, distance: f64) -> Result<f64, SimError> {
+    let path_bays = (distance / spacing).ceil() as usize + 1;
+    let needed = path_bays + 2 * END_MARGIN_BAYS;
+    if needed > bays {
+        return Err(SimError::FlexibleTrackTooShort {
+            bays,
+            needed,
+            distance,
+        });
+    }
+    let first = (bays - path_bays) / 2;
+    Ok((first as f64 + 0.5) * spacing)
+}
+
+/// The wheel's placement for a run of `distance` metres on `track`
+/// ([`wheel_start`]), with the static reference `w_P` at the start.
+///
+/// # Errors
+/// As [`wheel_start`].
+pub fn placement_for_run(track: &FlexibleTrack, distance: f64) -> Result<WheelPlacement, SimError> {
+    let params = track.params();
+    let x = wheel_start(params.bays, params.sleeper_spacing, distance)?;
+    Ok(WheelPlacement {
+        start: x,
+        reference: x,
+    })
+}
+
+impl ScenarioPlant {
+    /// The scenario's plant: the flexible FE plant (lumped mass, the only
+    /// form with a sparse analytic Jacobian) when the model has a flexible
+    /// track, placed for the scenario's run; else the lumped plant.
+    ///
+    /// # Errors
+    /// The model's parameter errors (keys under `track.flexible` for the
+    /// flexible track); a track too short for the run.
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let Some(spec) = &scenario.model.track.flexible else {
+            return Ok(Self::Lumped(Plant::new(&scenario.model)?));
+        };
+        let params = spec.validate("track.flexible")?;
+        let track = FlexibleTrack::new(&params)?;
+        let distance = scenario.run.duration * scenario.model.speed;
+        let placement = placement_for_run(&track, distance)?;
+        let plant = FlexiblePlant::new(&scenario.model, &params, placement, MassModel::Lumped)?;
+        Ok(Self::Flexible(Box::new(plant)))
+    }
+
+    /// Number of states.
+    #[must_use]
+    pub fn dim(&self) -> usize {
+        match self {
+            Self::Lumped(p) => p.dim(),
+            Self::Flexible(p) => p.dim(),
+        }
+    }
+
+    /// Typical magnitude of each state (for absolute tolerances).
+    #[must_use]
+    pub fn state_scales(&self) -> Vec<f64> {
+        match self {
+            Self::Lumped(p) => p.state_scales(),
+            Self::Flexible(p) => p.state_scales(),
+        }
+    }
+
+    /// The names of the outputs a run's observer receives, in order: every
+    /// output of the lumped plant; on the flexible track every output except
+    /// the track's nodal states (thousands of them): the wheelset's modes,
+    /// device currents, the derived outputs (`N`, `w`, `w_c` the rail
+    /// deflection under the wheel, ...) and each device's `F_act[j]`,
+    /// `i_des[j]`, `ddz_s[j]`.
+    #[must_use]
+    pub fn recorded_output_names(&self) -> &[String] {
+        match self {
+            Self::Lumped(p) => p.output_names(),
+            Self::Flexible(p) => &p.output_names()[2 * p.track_dofs()..],
+        }
+    }
+
+    /// Checks that `run`'s integrator can handle this plant: the dense
+    /// linear algebra of implicit Euler and of CVODE's `dense` solver is
+    /// refused above [`MAX_DENSE_JACOBIAN_STATES`] states (an `n x n`
+    /// matrix per Newton iteration) instead of being allocated.
+    ///
+    /// # Errors
+    /// [`SimError::DenseTooLarge`] naming the sparse alternatives.
+    pub fn check_integrator(&self, run: &RunSpec) -> Result<(), SimError> {
+        let dim = self.dim();
+        let dense = match run.integrator.method {
+            Method::ImplicitEuler => true,
+            Method::Cvode => run.integrator.linear_solver == LinearSolver::Dense,
+            _ => false,
+        };
+        if dense && dim > MAX_DENSE_JACOBIAN_STATES {
+            return Err(SimError::DenseTooLarge {
+                method: run.integrator.method.name(),
+                states: dim,
+                max: MAX_DENSE_JACOBIAN_STATES,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Runs a built plant with the run settings `run` (the lumped plant by
+/// [`run_plant`](crate::run_plant)); `observer` receives `(t, outputs)`
+/// named by [`ScenarioPlant::recorded_output_names`].
+///
+/// # Errors
+/// As [`run_scenario`](crate::run_scenario), and
+/// [`ScenarioPlant::check_integrator`].
+pub fn run_built(
+    name: &str,
+    plant: &ScenarioPlant,
+    run: &RunSpec,
+    observer: Option<Observer<'_>>,
+) -> Result<RunOutput, SimError> {
+    plant.check_integrator(run)?;
+    match plant {
+        ScenarioPlant::Lumped(p) => crate::run_plant(name, p, run, observer),
+        ScenarioPlant::Flexible(p) => run_flexible(name, p, run, observer),
+    }
+}
+
+/// Runs the flexible FE plant `plant` from its static equilibrium with the
+/// run settings `run`, sampling every `run.output_spacing` of the run and
+/// summarising the window as [`run_plant`](crate::run_plant) does, plus
+/// the [`FlexibleSummary`]. `observer` receives the outputs from the first
+/// one after the track's nodal states on (see
+/// [`ScenarioPlant::recorded_output_names`]).
+///
+/// # Errors
+/// As [`run_built`].
+pub fn run_flexible(
+    name: &str,
+    plant: &FlexiblePlant,
+    run: &RunSpec,
+    mut observer: Option<Observer<'_>>,
+) -> Result<RunOutput, SimError> {
+    let speed = plant.speed();
+    let n_samples = (run.duration * speed / run.output_spacing + 1e-9).floor() as usize + 1;
+    let dt = run.output_spacing / speed;
+    let t_end = (n_samples - 1) as f64 * dt;
+    let options = run.integrator.options(&plant.state_scales());
+    let mut integrator = run
+        .integrator
+        .method
+        .build_with::<FlexiblePlant>(options, run.integrator.linear_solver);
+    integrator.set_stop_times(&plant.stop_times(0.0, t_end))?;
+    let y0 = plant.equilibrium()?;
+    integrator.init(plant, 0.0, &y0)?;
+
+    let names = plant.output_names();
+    let first_recorded = 2 * plant.track_dofs();
+    let index = |n: &str| plant.output_index(n);
+    let (ix_xi, ix_h, ix_n, ix_t, ix_eps, ix_w, ix_wear, ix_wc, ix_loss) = (
+        index("xi")?,
+        index("h")?,
+        index("N")?,
+        index("T")?,
+        index("eps")?,
+        index("w")?,
+        index("W")?,
+        index("w_c")?,
+        index("contact_loss")?,
+    );
+    let sleepers = plant.device_sleepers();
+    let ix_force = sleepers
+        .iter()
+        .map(|j| index(&format!("F_act[{j}]")))
+        .collect::<Result<Vec<_>, ModelError>>()?;
+    let mut force_max = vec![0.0f64; sleepers.len()];
+    let mut force_sq = vec![0.0f64; sleepers.len()];
+    let mut out = vec![0.0; names.len()];
+    let mut series = WindowSeries::default();
+    let mut abrasion = WindowAccumulator::default();
+    let mut wear = WindowAccumulator::default();
+    let (mut loss_events, mut loss_samples, mut was_lost) = (0usize, 0usize, false);
+    let [w_lo, w_hi] = run.window;
+    let times: Vec<f64> = (0..n_samples).map(|k| k as f64 * dt).collect();
+    let start = Instant::now();
+    solve(&mut *integrator, plant, &times, |t, y| {
+        plant.outputs(t, y, &mut out).map_err(SimError::Model)?;
+        if let Some(i) = out.iter().position(|v| !v.is_finite()) {
+            return Err(SimError::Diverged {
+                t,
+                output: names[i].clone(),
+            });
+        }
+        let lost = out[ix_loss] > 0.5;
+        if lost {
+            loss_samples += 1;
+            if !was_lost {
+                loss_events += 1;
+            }
+        }
+        was_lost = lost;
+        let xi = out[ix_xi];
+        if xi >= w_lo && xi <= w_hi {
+            abrasion.push(out[ix_w]);
+            wear.push(out[ix_wear]);
+            series.xi.push(xi);
+            series.h.push(out[ix_h]);
+            series.normal_force.push(out[ix_n]);
+            series.longitudinal_force.push(out[ix_t]);
+            series.creepage.push(out[ix_eps]);
+            series.abrasion.push(out[ix_w]);
+            series.wear_number.push(out[ix_wear]);
+            series.rail_deflection.push(out[ix_wc]);
+            for (k, &i) in ix_force.iter().enumerate() {
+                force_max[k] = force_max[k].max(out[i].abs());
+                force_sq[k] += out[i] * out[i];
+            }
+        }
+        if let Some(obs) = observer.as_mut() {
+            obs(t, &out[first_recorded..])?;
+        }
+        Ok::<(), SimError>(())
+    })?;
+    let wall_time_s = start.elapsed().as_secs_f64();
+    let dominant = |x: &[f64]| {
+        Spectrum::of(x, run.output_spacing, 8).dominant_wavelength(SHORT_WAVES[0], SHORT_WAVES[1])
+    };
+    let range = |x: &[f64]| {
+        [
+            x.iter().copied().fold(f64::INFINITY, f64::min),
+            x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ]
+    };
+    let in_window = series.xi.len().max(1) as f64;
+    let params = plant.track().params();
+    let flexible = FlexibleSummary {
+        states: plant.dim(),
+        track_dofs: plant.track_dofs(),
+        bays: params.bays,
+        elements_per_bay: params.elements_per_bay,
+        wheel_start: plant.placement().start,
+        reference_deflection: plant.reference_deflection(),
+        rail_deflection_range: range(&series.rail_deflection),
+        devices: sleepers
+            .iter()
+            .enumerate()
+            .map(|(k, &sleeper)| DeviceForce {
+                sleeper,
+                max: force_max[k],
+                rms: (force_sq[k] / in_window).sqrt(),
+            })
+            .collect(),
+        real_time_factor: if wall_time_s > 0.0 {
+            t_end / wall_time_s
+        } else {
+            f64::INFINITY
+        },
+    };
+    let summary = Summary {
+        scenario: name.to_string(),
+        integrator: run.integrator.method.name().to_string(),
+        rtol: run.integrator.rtol,
+        step: run.integrator.step,
+        samples: n_samples,
+        output_spacing: run.output_spacing,
+        window: run.window,
+        abrasion: abrasion.stats(),
+        wear_number: wear.stats(),
+        dominant_wavelength_creepage: dominant(&series.creepage),
+        dominant_wavelength_wear_number: dominant(&series.wear_number),
+        dominant_wavelength_abrasion: dominant(&series.abrasion),
+        contact_loss_events: loss_events,
+        contact_loss_fraction: loss_samples as f64 / n_samples as f64,
+        normal_force_range: range(&series.normal_force),
+        irregularity_range: range(&series.h),
+        statistics: integrator.statistics(),
+        wall_time_s,
+        flexible: Some(flexible),
+    };
+    Ok(RunOutput {
+        summary,
+        window: series,
+    })
+}
