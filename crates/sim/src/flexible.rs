@@ -232,7 +232,14 @@ pub fn run_flexible(
         .integrator
         .method
         .build_with::<FlexiblePlant>(options, run.integrator.linear_solver);
-    integrator.set_stop_times(&plant.stop_times(0.0, t_end))?;
+    // A node crossing at the last sample is no stop: the run ends there
+    // (CVODE refuses to be asked for the time it has just stopped at).
+    let stops: Vec<f64> = plant
+        .stop_times(0.0, t_end)
+        .into_iter()
+        .filter(|&t| t < t_end * (1.0 - 1e-12))
+        .collect();
+    integrator.set_stop_times(&stops)?;
     let y0 = plant.equilibrium()?;
     integrator.init(plant, 0.0, &y0)?;
 

@@ -256,9 +256,12 @@ pub fn e7_gain_bounds(model: &ModelSpec) -> [f64; 2] {
 /// spare; the window's results converge with the length:
 /// `crates/sim/tests/flexible.rs`).
 pub const FLEXIBLE_BAYS: usize = 24;
-/// Rail elements per bay of the flexible experiments (TRACK.md's 10: the
-/// pinned-pinned frequency within 0.2 % of the converged one).
-pub const FLEXIBLE_ELEMENTS_PER_BAY: usize = 10;
+/// Rail elements per bay of the flexible experiments. TRACK.md's 10 give
+/// the receptance within 0.2 % but not the moving contact: the interpolated
+/// point stiffness varies along each 6 cm element and excites a 6 cm wave
+/// that doubles the window's mean |w| (F2 at 15 m/s: 3.21e-2 N with 10,
+/// 1.63e-2 / 1.62e-2 / 1.59e-2 N with 20 / 30 / 40 elements per bay).
+pub const FLEXIBLE_ELEMENTS_PER_BAY: usize = 20;
 /// The flexible experiments' evaluation window \[m\] of the run: 2.5 bays
 /// after a start transient of one bay.
 pub const FLEXIBLE_WINDOW: [f64; 2] = [0.6, 2.1];

@@ -1,0 +1,145 @@
+//! Runs on the flexible track's full FE plant: the energy balance of a run
+//! (TRACK.md 4.5) and the window's results converging as the track grows
+//! (TRACK.md 1.3).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use railwear_methods::Method;
+use railwear_model::flexible::FlexiblePlant;
+use railwear_ode::{IntegratorCore, Options, solve};
+use railwear_sim::{IntegratorSpec, Scenario, ScenarioPlant, run_scenario};
+
+/// `flexible-f2` shortened to `duration` on `bays` bays of `ne` elements.
+fn shortened(bays: usize, ne: usize, duration: f64, window: [f64; 2]) -> Scenario {
+    let mut s = Scenario::builtin("flexible-f2").unwrap();
+    let spec = s.model.track.flexible.as_mut().unwrap();
+    spec.bays = bays;
+    spec.elements_per_bay = ne;
+    s.run.duration = duration;
+    s.run.window = window;
+    s
+}
+
+/// Simpson's rule over equally spaced samples (an even number of intervals).
+fn simpson(f: &[f64], h: f64) -> f64 {
+    assert!(f.len() % 2 == 1);
+    let n = f.len() - 1;
+    let mut s = f[0] + f[n];
+    for (i, v) in f.iter().enumerate().take(n).skip(1) {
+        s += if i % 2 == 1 { 4.0 * v } else { 2.0 * v };
+    }
+    s * h / 3.0
+}
+
+/// Over a run with the DB irregularity and three semi-active devices under
+/// the wheel's path, the work of the wheel's normal force on the rail
+/// equals the change of the track's kinetic and strain energy plus what
+/// the pads and ballast dissipate and the devices take out.
+///
+/// Tolerance 1e-5 of the contact work's magnitude: Radau5 at rtol 1e-9
+/// (state error ~1e-9 relative) and Simpson's rule on 5 us samples, whose
+/// error for the fastest power oscillation that matters (the 1 kHz
+/// pinned-pinned band, omega h = 0.03) is ~(omega h)^4 / 180 = 5e-9; what
+/// a wrong term costs is orders larger (the dissipation alone is tens of
+/// percent of the contact work; a device force left out of the power is
+/// percent).
+#[test]
+fn track_energy_balances_the_contact_work_over_a_run() {
+    let mut s = shortened(16, 10, 0.02, [0.0, 0.3]);
+    let spec = s.model.track.flexible.as_mut().unwrap();
+    let device = railwear_model::presets::device("extended").unwrap();
+    let device = railwear_sim::with_gain(&device, 300.0);
+    let centre = spec.bays / 2;
+    spec.devices = vec![railwear_model::flexible::SleeperDevicesSpec::new(
+        vec![centre - 1, centre, centre + 1],
+        device,
+    )];
+    let ScenarioPlant::Flexible(plant) = ScenarioPlant::new(&s).unwrap() else {
+        panic!("a flexible scenario builds the FE plant");
+    };
+    let plant: &FlexiblePlant = &plant;
+    let h = 5e-6;
+    let n = 4000;
+    let times: Vec<f64> = (0..=n).map(|k| k as f64 * h).collect();
+    let mut integrator = Method::Radau5.build::<FlexiblePlant>(
+        Options::default().with_tolerances(1e-9, 1e-16),
+    );
+    integrator
+        .set_stop_times(&plant.stop_times(0.0, times[n]))
+        .unwrap();
+    integrator.init(plant, 0.0, &plant.equilibrium().unwrap()).unwrap();
+    let mut powers = Vec::with_capacity(n + 1);
+    solve(&mut *integrator, plant, &times, |t, y| {
+        powers.push(plant.track_power(t, y).unwrap());
+        Ok::<(), railwear_sim::SimError>(())
+    })
+    .unwrap();
+    assert!(integrator.statistics().steps > 0);
+    let contact: Vec<f64> = powers.iter().map(|p| p.contact).collect();
+    let dissipation: Vec<f64> = powers.iter().map(|p| p.dissipation).collect();
+    let devices: Vec<f64> = powers.iter().map(|p| p.devices).collect();
+    let energy = |p: &railwear_model::flexible::TrackPower| p.kinetic + p.strain;
+    let w_contact = simpson(&contact, h);
+    let w_dissipated = simpson(&dissipation, h);
+    let w_devices = simpson(&devices, h);
+    let d_energy = energy(&powers[n]) - energy(&powers[0]);
+    let scale = simpson(&contact.iter().map(|p| p.abs()).collect::<Vec<_>>(), h);
+    let residual = w_contact - d_energy - w_dissipated - w_devices;
+    eprintln!(
+        "contact {w_contact:e} J, dE {d_energy:e} J, dissipated {w_dissipated:e} J, \
+         devices {w_devices:e} J, residual {residual:e} J (scale {scale:e} J)"
+    );
+    assert!(w_dissipated > 0.0 && w_devices > 0.0);
+    assert!(w_devices > 1e-3 * scale, "the devices do measurable work");
+    assert!(
+        residual.abs() <= 1e-5 * scale,
+        "energy balance residual {residual:e} J of {scale:e} J"
+    );
+}
+
+/// The window's results do not depend on the track's length once the path
+/// keeps its end margin: 16 and 28 bays (the ends 6 and 12 bays from the
+/// path) give the window's mean, max and RMS of |w| and its rail
+/// deflection range within 0.2 % (measured in release on `flexible-f2` at
+/// 18/24/36 bays: mean and max identical to 4 digits, RMS within 0.08 %).
+/// A reflection from a clamped end reaching the window would change the
+/// contact force at the percent level.
+#[test]
+fn window_results_converge_as_the_track_grows() {
+    let run = |bays| {
+        let mut s = shortened(bays, 10, 0.05, [0.15, 0.75]);
+        s.run.integrator = IntegratorSpec::adaptive(Method::Radau5, 1e-6);
+        run_scenario(&s, None).unwrap().summary
+    };
+    let short = run(16);
+    let long = run(28);
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    let (fs, fl) = (short.flexible.unwrap(), long.flexible.unwrap());
+    assert_eq!((fs.bays, fl.bays), (16, 28));
+    for (what, a, b) in [
+        ("mean |w|", short.abrasion.mean, long.abrasion.mean),
+        ("max |w|", short.abrasion.max, long.abrasion.max),
+        ("rms w", short.abrasion.rms, long.abrasion.rms),
+        (
+            "min w_c",
+            fs.rail_deflection_range[0],
+            fl.rail_deflection_range[0],
+        ),
+        (
+            "max w_c",
+            fs.rail_deflection_range[1],
+            fl.rail_deflection_range[1],
+        ),
+    ] {
+        eprintln!("{what}: {a:e} (16 bays) vs {b:e} (28 bays)");
+        assert!(rel(a, b) < 2e-3, "{what}: {a:e} vs {b:e}");
+    }
+}
+
+/// A track too short for the run is refused with the key and the bays needed.
+#[test]
+fn flexible_track_too_short_for_the_run_is_refused() {
+    let s = shortened(12, 10, 0.14, [0.6, 2.1]);
+    let e = ScenarioPlant::new(&s).unwrap_err().to_string();
+    assert!(e.contains("track.flexible.bays") && e.contains("needs at least"), "{e}");
+}
