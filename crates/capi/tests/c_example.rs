@@ -8,11 +8,17 @@ use std::process::Command;
 
 use railwear_sim::{Scenario, run_plant};
 
-/// `target/<profile>`, where cargo puts `librailwear_capi.so` (the test
-/// binary lives in its `deps/`).
+/// Where cargo put `librailwear_capi.so` for this test binary: its own
+/// `deps/` folder (`cargo test` builds the cdylib there), or
+/// `target/<profile>` above it (where `cargo build` copies it).
 fn library_dir() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
-    exe.parent().unwrap().parent().unwrap().to_path_buf()
+    let deps = exe.parent().unwrap().to_path_buf();
+    if deps.join("librailwear_capi.so").is_file() {
+        deps
+    } else {
+        deps.parent().unwrap().to_path_buf()
+    }
 }
 
 fn repository() -> PathBuf {

@@ -7,10 +7,8 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
-use railwear_model::Plant;
-use railwear_ode::OdeSystem;
 use railwear_sim::output::{CsvWriter, NpyWriter, TimeseriesFormat};
-use railwear_sim::{Scenario, SimError, Summary, run_plant};
+use railwear_sim::{Scenario, ScenarioPlant, SimError, Summary, run_built};
 
 use crate::SimulateArgs;
 use crate::atomic::{AtomicFile, StagedDir};
@@ -39,8 +37,9 @@ fn positive_flag(flag: &str, value: Option<f64>) -> Result<Option<f64>, Failure>
 /// The scenario with the command line's run settings applied, checked as
 /// far as it can be without running it: the flags, the integrator's
 /// availability, the plant built from the model, the run settings and the
-/// integrator options. Returns the scenario and its plant.
-fn prepare(a: &SimulateArgs) -> Result<(Scenario, Plant), Failure> {
+/// integrator options. Returns the scenario and its plant (the flexible
+/// track's FE plant when the model has `[model.track.flexible]`).
+fn prepare(a: &SimulateArgs) -> Result<(Scenario, ScenarioPlant), Failure> {
     let mut scenario = crate::load_scenario(&a.scenario)?;
     let rtol = positive_flag("--rtol", a.rtol)?;
     let atol = positive_flag("--atol", a.atol)?;
@@ -84,8 +83,18 @@ fn prepare(a: &SimulateArgs) -> Result<(Scenario, Plant), Failure> {
             a.out.display()
         )));
     }
-    let plant = crate::build_plant(&scenario, &a.scenario)?;
+    let lumped = crate::build_plant(&scenario, &a.scenario)?;
     scenario.validate_run().map_err(Failure::input)?;
+    let plant = if scenario.model.track.flexible.is_some() {
+        ScenarioPlant::new(&scenario).map_err(|e| {
+            Failure::input(anyhow::Error::new(e).context(format!("[model] of {}", a.scenario)))
+        })?
+    } else {
+        ScenarioPlant::Lumped(lumped)
+    };
+    plant
+        .check_integrator(&scenario.run)
+        .map_err(Failure::input)?;
     scenario
         .run
         .integrator
@@ -127,7 +136,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     let ts_path = out.path().join(format.file_name());
     let mut file = AtomicFile::create(&ts_path).map_err(Failure::run)?;
     let io_error = |e: std::io::Error| SimError::io(&ts_path, &e);
-    let names = plant.output_names();
+    let names = plant.recorded_output_names();
     let mut series = {
         let w = file.writer().map_err(|e| Failure::run(io_error(e)))?;
         match format {
@@ -157,7 +166,7 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
         }
         Ok(())
     };
-    let output = run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer));
+    let output = run_built(&scenario.name, &plant, &scenario.run, Some(&mut observer));
     bar.finish_and_clear();
     let output = output.map_err(Failure::run)?;
     if let Series::Npy(w) = series {
@@ -183,14 +192,14 @@ enum Series<'a> {
 /// An upper estimate of the output's size \[bytes\]: one row per sample,
 /// 25 bytes per CSV value (the longest shortest round trip and a comma) or
 /// 8 per binary value, and 1 MB for the summary.
-fn output_estimate(scenario: &Scenario, plant: &Plant, format: TimeseriesFormat) -> u64 {
+fn output_estimate(scenario: &Scenario, plant: &ScenarioPlant, format: TimeseriesFormat) -> u64 {
     let run = &scenario.run;
     let rows = (run.duration * plant.speed() / run.output_spacing).ceil() + 2.0;
     let per_value = match format {
         TimeseriesFormat::Csv => 25.0,
         TimeseriesFormat::Npy => 8.0,
     };
-    let columns = (plant.output_names().len() + 1) as f64;
+    let columns = (plant.recorded_output_names().len() + 1) as f64;
     (rows * columns * per_value + 1e6).min(u64::MAX as f64) as u64
 }
 

@@ -16,12 +16,17 @@
 //! ```
 
 mod error;
+mod flexible;
 mod optimise;
 pub mod output;
 mod run;
 mod scenario;
 
 pub use error::SimError;
+pub use flexible::{
+    DeviceForce, END_MARGIN_BAYS, FlexibleSummary, ScenarioPlant, placement_for_run, run_built,
+    run_flexible, wheel_start,
+};
 pub use optimise::{
     Case, GainEvaluation, LONG_WAVES, OptimiseOutput, SHORT_WAVES_SPLIT, optimise_gain,
 };
@@ -30,6 +35,7 @@ pub use run::{
     run_scenario, tabulate_for_run,
 };
 pub use scenario::{
-    IntegratorSpec, MAX_EVALUATIONS, MAX_FIXED_STEPS, MAX_SAMPLES, MAX_WINDOW_SAMPLES,
-    OptimiseSpec, RunSpec, SCENARIOS, Scenario, e7_gain_bounds, experiment, with_gain,
+    FLEXIBLE_BAYS, FLEXIBLE_ELEMENTS_PER_BAY, FLEXIBLE_WINDOW, IntegratorSpec, MAX_EVALUATIONS,
+    MAX_FIXED_STEPS, MAX_SAMPLES, MAX_WINDOW_SAMPLES, OptimiseSpec, RunSpec, SCENARIOS, Scenario,
+    e7_gain_bounds, experiment, window_sleepers, with_gain,
 };

@@ -39,8 +39,13 @@ pub struct WindowSeries {
     pub abrasion: Vec<f64>,
     /// Wear number W = -T_c s [J/m].
     pub wear_number: Vec<f64>,
-    /// Device current i_act \[A\] (zero without device).
+    /// Device current i_act \[A\] (zero without device; empty on the
+    /// flexible track, whose devices sit at single sleepers).
     pub current: Vec<f64>,
+    /// Rail deflection under the wheel w_c \[m\] (flexible track only;
+    /// empty on the lumped track).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rail_deflection: Vec<f64>,
 }
 
 /// What a run measured.
@@ -95,6 +100,9 @@ pub struct Summary {
     pub statistics: Statistics,
     /// Wall-clock time of the integration \[s\] (not reproducible, by nature).
     pub wall_time_s: f64,
+    /// The flexible track's own measures (absent on the lumped track).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible: Option<crate::FlexibleSummary>,
 }
 
 /// Bounds on the outputs past which a run has blown up rather than found
@@ -122,8 +130,14 @@ impl DivergenceBounds {
     /// The bounds for `plant` (from its static wheel load).
     #[must_use]
     pub fn for_plant(plant: &Plant) -> Self {
+        Self::for_load(plant.load())
+    }
+
+    /// The bounds for a static wheel load `load` P \[N\] (any track kind).
+    #[must_use]
+    pub fn for_load(load: f64) -> Self {
         Self {
-            normal_force: 100.0 * plant.load(),
+            normal_force: 100.0 * load,
             creepage: 1.0,
             wheel_displacement: 0.1,
         }
@@ -131,7 +145,13 @@ impl DivergenceBounds {
 
     /// The first bound the outputs `(N, eps, z_wheel)` pass, as the
     /// [`SimError::BlewUp`] of time `t`.
-    fn check(&self, t: f64, normal_force: f64, creepage: f64, wheel: f64) -> Result<(), SimError> {
+    pub(crate) fn check(
+        &self,
+        t: f64,
+        normal_force: f64,
+        creepage: f64,
+        wheel: f64,
+    ) -> Result<(), SimError> {
         let checks = [
             (
                 "N",
@@ -180,8 +200,11 @@ pub struct RunOutput {
     pub window: WindowSeries,
 }
 
-/// Runs `scenario`; `observer`, when given, receives every output sample
-/// `(t, outputs)` in order (outputs named by [`Plant::output_names`]).
+/// Runs `scenario` (on the flexible track's FE plant when its model has
+/// `[model.track.flexible]`); `observer`, when given, receives every output
+/// sample `(t, outputs)` in order (outputs named by
+/// [`ScenarioPlant::recorded_output_names`](crate::ScenarioPlant::recorded_output_names):
+/// [`Plant::output_names`] on the lumped track).
 ///
 /// # Errors
 /// Invalid parameters or run settings, an integrator failure, or the
@@ -191,8 +214,8 @@ pub fn run_scenario(
     observer: Option<Observer<'_>>,
 ) -> Result<RunOutput, SimError> {
     scenario.validate_run()?;
-    let plant = Plant::new(&scenario.model)?;
-    run_plant(&scenario.name, &plant, &scenario.run, observer)
+    let plant = crate::ScenarioPlant::new(scenario)?;
+    crate::run_built(&scenario.name, &plant, &scenario.run, observer)
 }
 
 /// The output grid of a run: the number of samples and their spacing in
@@ -346,14 +369,6 @@ pub fn run_plant(
     let dominant = |x: &[f64]| {
         Spectrum::of(x, run.output_spacing, 8).dominant_wavelength(SHORT_WAVES[0], SHORT_WAVES[1])
     };
-    let range = |x: &[f64]| {
-        (!x.is_empty()).then(|| {
-            [
-                x.iter().copied().fold(f64::INFINITY, f64::min),
-                x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            ]
-        })
-    };
     let summary = Summary {
         scenario: name.to_string(),
         integrator: run.integrator.method.name().to_string(),
@@ -373,6 +388,7 @@ pub fn run_plant(
         irregularity_range: range(&series.h),
         statistics: integrator.statistics(),
         wall_time_s,
+        flexible: None,
     };
     summary_is_finite(&summary, t_end)?;
     Ok(RunOutput {
@@ -381,9 +397,20 @@ pub fn run_plant(
     })
 }
 
+/// Smallest and largest value of a window's series, `None` for an empty one
+/// (a run that does not reach its window).
+pub(crate) fn range(x: &[f64]) -> Option<[f64; 2]> {
+    (!x.is_empty()).then(|| {
+        [
+            x.iter().copied().fold(f64::INFINITY, f64::min),
+            x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ]
+    })
+}
+
 /// Refuses a summary with a number JSON cannot hold (it would be written as
 /// `null` in a summary that claims success).
-fn summary_is_finite(s: &Summary, t_end: f64) -> Result<(), SimError> {
+pub(crate) fn summary_is_finite(s: &Summary, t_end: f64) -> Result<(), SimError> {
     let values = [
         ("abrasion.mean", s.abrasion.mean),
         ("abrasion.max", s.abrasion.max),
