@@ -11,7 +11,7 @@ use railwear_ode::{
     Statistics, Step, StopTimes, check_initial_condition, clamp_step, eval_rhs, step_size,
 };
 
-use crate::linalg::{BuildError, Linear, LinearSolver, SetupError};
+use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
 
 /// Coefficients of Radau IIA order 5 (Hairer & Wanner, IV.8, and RADAU5).
 #[derive(Debug, Clone, Copy)]
@@ -235,11 +235,11 @@ struct Workspace {
     y_stage: Vec<f64>,
     err: Vec<f64>,
     err_f: Vec<f64>,
-    linear: Linear,
+    linear: IterationMatrices,
 }
 
 impl Workspace {
-    fn new(n: usize, linear: Linear) -> Self {
+    fn new(n: usize, linear: IterationMatrices) -> Self {
         let v = || vec![0.0; n];
         Self {
             n,
@@ -495,20 +495,8 @@ impl Radau5 {
         check_initial_condition(system, &self.options, t0, y0)?;
         self.tuning.validate()?;
         let n = y0.len();
-        let linear = Linear::build(system, self.tuning.linear_solver, t0).map_err(|e| match e {
-            BuildError::DenseTooLarge => OdeError::DenseTooLarge {
-                method: "radau5",
-                dim: n,
-                limit: crate::DENSE_MAX_DIM,
-            },
-            BuildError::NoPattern => OdeError::InvalidPattern {
-                t: t0,
-                reason: "the sparse linear solver was chosen but the system declares no \
-                         Jacobian pattern"
-                    .to_string(),
-            },
-            BuildError::Setup(s) => setup_error(t0, s),
-        })?;
+        let linear = IterationMatrices::build(system, self.tuning.linear_solver, true, t0)
+            .map_err(|e| e.into_ode_error("radau5", n, t0))?;
         let mut ws = Workspace::new(n, linear);
         ws.t = t0;
         ws.t_prev = t0;
@@ -535,7 +523,7 @@ impl Radau5 {
         self.control.restart_pending = true;
         ws.linear
             .refresh_pattern(system, ws.t)
-            .map_err(|e| setup_error(ws.t, e))?;
+            .map_err(|e| e.into_ode_error(ws.t))?;
         self.stats.rhs_evaluations += 1;
         eval_rhs(system, Branch::Right, ws.t, &ws.y, &mut ws.f0)
             .map_err(|source| OdeError::RhsFailed { t: ws.t, source })?;
@@ -756,7 +744,17 @@ impl Radau5 {
 
         if control.jac_needed {
             ws.linear
-                .evaluate_jacobian(system, stats, t, &ws.y, &ws.f0, &ws.weights)
+                .evaluate_jacobian(
+                    system,
+                    stats,
+                    JacobianPoint {
+                        branch: Branch::Right,
+                        t,
+                        y: &ws.y,
+                        f: &ws.f0,
+                    },
+                    &ws.weights,
+                )
                 .map_err(Failure::Rhs)?;
             control.jac_needed = false;
             control.jac_current = true;
@@ -766,7 +764,8 @@ impl Radau5 {
             stats.lu_factorisations += 1;
             control.h_lu = None;
             ws.linear
-                .factorise(cf.gamma / h, cf.alpha / h, cf.beta / h)
+                .factorise_real(cf.gamma / h, -1.0)
+                .and_then(|()| ws.linear.factorise_complex(cf.alpha / h, cf.beta / h))
                 .map_err(|_| Failure::Singular)?;
             control.h_lu = Some(h);
             control.singular_in_a_row = 0;
@@ -1016,16 +1015,6 @@ impl Radau5 {
         control.h_next = Some(h_new);
         control.jac_needed = !fast;
         Ok(())
-    }
-}
-
-fn setup_error(t: f64, e: SetupError) -> OdeError {
-    match e {
-        SetupError::Pattern(reason) => OdeError::InvalidPattern { t, reason },
-        SetupError::Analysis(reason) => OdeError::InvalidPattern {
-            t,
-            reason: format!("sparse symbolic analysis failed: {reason}"),
-        },
     }
 }
 

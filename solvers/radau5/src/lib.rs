@@ -49,21 +49,9 @@
 //! one without densely.
 
 mod integrator;
-mod linalg;
 
 pub use integrator::{Radau5, Tuning};
-pub use linalg::LinearSolver;
-
-/// The sparse path is chosen by [`LinearSolver::Auto`] for systems with a
-/// Jacobian pattern and more than this many states. Below it, a dense LU of
-/// `n^3/3` flops (1e4 at n = 32) costs less than the sparse factorisation's
-/// bookkeeping.
-pub const SPARSE_FROM_DIM: usize = 32;
-
-/// The dense path refuses systems with more states than this: the real,
-/// the complex and the Jacobian matrices would take `32 n^2` bytes (128 MB at
-/// n = 2,000) and each factorisation `n^3` flops.
-pub const DENSE_MAX_DIM: usize = 2_000;
+pub use railwear_linalg::{DENSE_MAX_DIM, LinearSolver, SPARSE_FROM_DIM};
 
 #[doc(no_inline)]
 pub use railwear_ode::{OdeError, OdeSystem};

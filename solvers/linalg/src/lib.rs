@@ -1,8 +1,45 @@
-//! The two iteration matrices of Radau IIA and their LU factorisations on
-//! faer: the real `E1 = (gamma/h) I - J` and the complex
-//! `E2 = ((alpha + i beta)/h) I - J`, dense (in place, workspace allocated
-//! once) or sparse (symbolic analysis once per pattern key, numeric
-//! refactorisation at each change of `h` or `J`).
+//! The iteration matrices of railwear's implicit integrators on faer, built
+//! once from one Jacobian: the real `M = s I + c J` (implicit Euler's
+//! `I - h J`, Radau IIA's `E1 = (gamma/h) I - J`) and, for Radau IIA, the
+//! complex `E2 = ((alpha + i beta)/h) I - J`. Dense (faer's partial-pivoting
+//! LU in place, workspace allocated once) or sparse on the pattern the system
+//! declares through [`OdeSystem::jacobian_pattern`] (faer's sparse LU: the
+//! symbolic analysis once per pattern key, the numeric factorisation redone
+//! at each change of `h` or `J`, nothing reallocated while the key holds).
+//!
+//! The Jacobian's values come from the best source the system offers:
+//! [`OdeSystem::sparse_jacobian`] on the pattern, the dense
+//! [`OdeSystem::jacobian`], differences coloured by the pattern
+//! ([`ColouredDifferenceJacobian`]: one evaluation per colour), or dense
+//! forward differences (one per column).
+//!
+//! ```
+//! use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
+//! use railwear_ode::{Branch, OdeSystem, RhsError, Statistics};
+//!
+//! /// y' = -k y, one state.
+//! struct Decay(f64);
+//! impl OdeSystem for Decay {
+//!     fn dim(&self) -> usize { 1 }
+//!     fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), RhsError> {
+//!         dy[0] = -self.0 * y[0];
+//!         Ok(())
+//!     }
+//! }
+//!
+//! let system = Decay(1e3);
+//! let mut m = IterationMatrices::build(&system, LinearSolver::Auto, false, 0.0)?;
+//! let mut stats = Statistics::default();
+//! let (y, f) = ([1.0], [-1e3]);
+//! let at = JacobianPoint { branch: Branch::Right, t: 0.0, y: &y, f: &f };
+//! m.evaluate_jacobian(&system, &mut stats, at, &[1.0])?;
+//! // I - h J with h = 0.01: 1 + 10 = 11 (J from forward differences).
+//! m.factorise_real(1.0, -0.01).map_err(|_| "singular")?;
+//! let mut v = [11.0];
+//! m.solve_real(&mut v);
+//! assert!((v[0] - 1.0).abs() < 1e-6);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 // Index loops over the parallel stage arrays mirror the method's formulas
 // (RADAU5's loops over components) more clearly than zipped iterators.
@@ -17,14 +54,34 @@ use faer::sparse::linalg::lu::{
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, MatRef, Par, c64};
 use railwear_ode::{
-    Branch, ColouredDifferenceJacobian, FiniteDifferenceJacobian, OdeSystem, RhsError,
+    Branch, ColouredDifferenceJacobian, FiniteDifferenceJacobian, OdeError, OdeSystem, RhsError,
     SparsityPattern, Statistics,
 };
 
 /// An iteration matrix could not be factorised: a zero or non-finite pivot,
 /// or a non-finite entry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Singular;
+pub struct Singular;
+
+impl std::fmt::Display for Singular {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("the iteration matrix is singular or not finite")
+    }
+}
+
+impl std::error::Error for Singular {}
+
+/// The sparse path is chosen by [`LinearSolver::Auto`] for systems with a
+/// Jacobian pattern and more than this many states. Below it, a dense LU of
+/// `n^3/3` flops (1e4 at n = 32) costs less than the sparse factorisation's
+/// bookkeeping.
+pub const SPARSE_FROM_DIM: usize = 32;
+
+/// The dense path refuses systems with more states than this: the Jacobian
+/// and the iteration matrices would take `16 n^2` bytes (real only) or
+/// `32 n^2` bytes (with the complex matrix), 128 MB at n = 2,000, and each
+/// factorisation `n^3` flops.
+pub const DENSE_MAX_DIM: usize = 2_000;
 
 /// A scalar the dense LU works on (`f64` or `c64`) with a test for a usable pivot.
 trait Pivot: faer::traits::ComplexField + Copy {
@@ -62,6 +119,17 @@ struct DenseLu<T: Pivot> {
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     scratch: MemBuffer,
+}
+
+impl<T: Pivot> Clone for DenseLu<T> {
+    /// The factorisation and permutation copied, with scratch space of its own.
+    fn clone(&self) -> Self {
+        let mut copy = Self::new(self.n);
+        copy.lu.copy_from_slice(&self.lu);
+        copy.perm.copy_from_slice(&self.perm);
+        copy.perm_inv.copy_from_slice(&self.perm_inv);
+        copy
+    }
 }
 
 impl<T: Pivot> DenseLu<T> {
@@ -137,13 +205,15 @@ fn source_of<S: OdeSystem + ?Sized>(system: &S, has_pattern: bool, dense: bool) 
     }
 }
 
-/// The dense path: the Jacobian column-major in `jac`, both matrices dense.
-pub(crate) struct Dense {
+/// The dense path: the Jacobian column-major in `jac`, the matrices dense.
+#[derive(Clone)]
+struct Dense {
     n: usize,
     source: Source,
     jac: Vec<f64>,
     real: DenseLu<f64>,
-    complex: DenseLu<c64>,
+    /// Only when the complex matrix was asked for.
+    complex: Option<DenseLu<c64>>,
     rhs_c: Vec<c64>,
     fd: FiniteDifferenceJacobian,
     /// The pattern, its values and the coloured differences, when declared.
@@ -151,7 +221,7 @@ pub(crate) struct Dense {
 }
 
 /// The sparse path on the union of the Jacobian's pattern with the diagonal.
-pub(crate) struct Sparse {
+struct Sparse {
     n: usize,
     source: Source,
     /// The key the symbolic analysis was done for.
@@ -170,17 +240,54 @@ pub(crate) struct Sparse {
     complex_values: Vec<c64>,
     real_lu: NumericLu<usize, f64>,
     complex_lu: NumericLu<usize, c64>,
-    factorised: bool,
+    /// Whether the complex matrix was asked for.
+    with_complex: bool,
+    real_factorised: bool,
+    complex_factorised: bool,
+    /// faer's scratch space, and its size (to give a clone its own).
     scratch: MemBuffer,
+    scratch_req: StackReq,
     rhs_c: Vec<c64>,
+    /// A vector for the probe solve after each factorisation (`n`, or `2 n`
+    /// with the complex matrix).
+    probe: Vec<f64>,
+}
+
+impl Clone for Sparse {
+    fn clone(&self) -> Self {
+        Self {
+            n: self.n,
+            source: self.source,
+            key: self.key,
+            pattern: self.pattern.clone(),
+            values: self.values.clone(),
+            coloured: self.coloured.clone(),
+            col_ptr: self.col_ptr.clone(),
+            row_idx: self.row_idx.clone(),
+            jac_to_union: self.jac_to_union.clone(),
+            diag: self.diag.clone(),
+            symbolic: self.symbolic.clone(),
+            real_values: self.real_values.clone(),
+            complex_values: self.complex_values.clone(),
+            real_lu: self.real_lu.clone(),
+            complex_lu: self.complex_lu.clone(),
+            with_complex: self.with_complex,
+            real_factorised: self.real_factorised,
+            complex_factorised: self.complex_factorised,
+            scratch: MemBuffer::new(self.scratch_req),
+            scratch_req: self.scratch_req,
+            rhs_c: self.rhs_c.clone(),
+            probe: self.probe.clone(),
+        }
+    }
 }
 
 /// Why the linear algebra could not be set up.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) enum SetupError {
-    /// The pattern does not fit the system.
+pub enum SetupError {
+    /// The pattern does not fit the system (the reason).
     Pattern(String),
-    /// faer's symbolic analysis failed.
+    /// faer's symbolic analysis failed (its message).
     Analysis(String),
 }
 
@@ -189,6 +296,7 @@ impl Sparse {
         system: &S,
         key: u64,
         pattern: SparsityPattern,
+        with_complex: bool,
     ) -> Result<Self, SetupError> {
         let n = pattern.dim();
         if n != system.dim() {
@@ -252,27 +360,28 @@ impl Sparse {
             diag,
             symbolic,
             real_values: vec![0.0; nnz_union],
-            complex_values: vec![c64::new(0.0, 0.0); nnz_union],
+            complex_values: vec![c64::new(0.0, 0.0); if with_complex { nnz_union } else { 0 }],
             real_lu: NumericLu::new(),
             complex_lu: NumericLu::new(),
-            factorised: false,
+            with_complex,
+            real_factorised: false,
+            complex_factorised: false,
             scratch: MemBuffer::new(req),
-            rhs_c: vec![c64::new(0.0, 0.0); n],
+            scratch_req: req,
+            rhs_c: vec![c64::new(0.0, 0.0); if with_complex { n } else { 0 }],
+            probe: vec![0.0; if with_complex { 2 * n } else { n }],
         })
     }
 
-    fn factorise(&mut self, fac1: f64, alphn: f64, betan: f64) -> Result<(), Singular> {
-        self.factorised = false;
+    /// `shift I + scale J` into the real values, factorised.
+    fn factorise_real(&mut self, shift: f64, scale: f64) -> Result<(), Singular> {
+        self.real_factorised = false;
         self.real_values.iter_mut().for_each(|v| *v = 0.0);
         for (k, &u) in self.jac_to_union.iter().enumerate() {
-            self.real_values[u] = -self.values[k];
-        }
-        for (c, r) in self.complex_values.iter_mut().zip(&self.real_values) {
-            *c = c64::new(*r, 0.0);
+            self.real_values[u] = scale * self.values[k];
         }
         for &d in &self.diag {
-            self.real_values[d] += fac1;
-            self.complex_values[d] += c64::new(alphn, betan);
+            self.real_values[d] += shift;
         }
         if self.real_values.iter().any(|v| !v.is_finite()) {
             return Err(Singular);
@@ -289,6 +398,47 @@ impl Sparse {
                 Default::default(),
             )
             .map_err(|_| Singular)?;
+        // faer's sparse LU does not report a zero pivot: a solve with a
+        // vector of ones shows it as a non-finite result (one solve, a
+        // fraction of the factorisation's cost).
+        self.real_factorised = true;
+        let mut probe = std::mem::take(&mut self.probe);
+        probe.clear();
+        probe.resize(n, 1.0);
+        self.solve_real(&mut probe);
+        let finite = probe.iter().all(|v| v.is_finite());
+        self.probe = probe;
+        if !finite {
+            self.real_factorised = false;
+            return Err(Singular);
+        }
+        Ok(())
+    }
+
+    /// `(alpha + i beta) I - J` into the complex values, factorised.
+    fn factorise_complex(&mut self, alpha: f64, beta: f64) -> Result<(), Singular> {
+        self.complex_factorised = false;
+        if !self.with_complex {
+            return Err(Singular);
+        }
+        self.complex_values
+            .iter_mut()
+            .for_each(|v| *v = c64::new(0.0, 0.0));
+        for (k, &u) in self.jac_to_union.iter().enumerate() {
+            self.complex_values[u] = c64::new(-self.values[k], 0.0);
+        }
+        for &d in &self.diag {
+            self.complex_values[d] += c64::new(alpha, beta);
+        }
+        if self
+            .complex_values
+            .iter()
+            .any(|v| !(v.re.is_finite() && v.im.is_finite()))
+        {
+            return Err(Singular);
+        }
+        let n = self.n;
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
         let stack = MemStack::new(&mut self.scratch);
         self.symbolic
             .factorize_numeric_lu(
@@ -299,12 +449,24 @@ impl Sparse {
                 Default::default(),
             )
             .map_err(|_| Singular)?;
-        self.factorised = true;
+        // As for the real matrix: a zero pivot shows in a probe solve.
+        self.complex_factorised = true;
+        let mut probe = std::mem::take(&mut self.probe);
+        probe.clear();
+        probe.resize(2 * n, 1.0);
+        let (re, im) = probe.split_at_mut(n);
+        self.solve_complex(re, im);
+        let finite = probe.iter().all(|v| v.is_finite());
+        self.probe = probe;
+        if !finite {
+            self.complex_factorised = false;
+            return Err(Singular);
+        }
         Ok(())
     }
 
     fn solve_real(&mut self, v: &mut [f64]) {
-        if !self.factorised {
+        if !self.real_factorised {
             return;
         }
         let lu = LuRef::new_unchecked(&self.symbolic, &self.real_lu);
@@ -318,7 +480,7 @@ impl Sparse {
     }
 
     fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
-        if !self.factorised {
+        if !self.complex_factorised {
             return;
         }
         for ((c, r), i) in self.rhs_c.iter_mut().zip(re.iter()).zip(im.iter()) {
@@ -340,7 +502,11 @@ impl Sparse {
 }
 
 impl Dense {
-    fn new<S: OdeSystem + ?Sized>(system: &S, pattern: Option<SparsityPattern>) -> Self {
+    fn new<S: OdeSystem + ?Sized>(
+        system: &S,
+        pattern: Option<SparsityPattern>,
+        with_complex: bool,
+    ) -> Self {
         let n = system.dim();
         let source = source_of(system, pattern.is_some(), true);
         let pattern = pattern.map(|p| {
@@ -353,24 +519,38 @@ impl Dense {
             source,
             jac: vec![0.0; n * n],
             real: DenseLu::new(n),
-            complex: DenseLu::new(n),
-            rhs_c: vec![c64::new(0.0, 0.0); n],
+            complex: with_complex.then(|| DenseLu::new(n)),
+            rhs_c: vec![c64::new(0.0, 0.0); if with_complex { n } else { 0 }],
             fd: FiniteDifferenceJacobian::new(n),
             pattern,
         }
     }
 
-    fn factorise(&mut self, fac1: f64, alphn: f64, betan: f64) -> Result<(), Singular> {
+    /// `shift I + scale J`, factorised in place.
+    fn factorise_real(&mut self, shift: f64, scale: f64) -> Result<(), Singular> {
         let n = self.n;
         let mut finite = true;
-        for ((r, c), j) in self
-            .real
-            .lu
-            .iter_mut()
-            .zip(&mut self.complex.lu)
-            .zip(&self.jac)
-        {
-            *r = -j;
+        for (r, j) in self.real.lu.iter_mut().zip(&self.jac) {
+            *r = scale * j;
+            finite &= r.is_finite();
+        }
+        if !finite {
+            return Err(Singular);
+        }
+        for i in 0..n {
+            self.real.lu[i + i * n] += shift;
+        }
+        self.real.factorise()
+    }
+
+    /// `(alpha + i beta) I - J`, factorised in place.
+    fn factorise_complex(&mut self, alpha: f64, beta: f64) -> Result<(), Singular> {
+        let n = self.n;
+        let Some(complex) = self.complex.as_mut() else {
+            return Err(Singular);
+        };
+        let mut finite = true;
+        for (c, j) in complex.lu.iter_mut().zip(&self.jac) {
             *c = c64::new(-j, 0.0);
             finite &= j.is_finite();
         }
@@ -378,18 +558,19 @@ impl Dense {
             return Err(Singular);
         }
         for i in 0..n {
-            self.real.lu[i + i * n] += fac1;
-            self.complex.lu[i + i * n] += c64::new(alphn, betan);
+            complex.lu[i + i * n] += c64::new(alpha, beta);
         }
-        self.real.factorise()?;
-        self.complex.factorise()
+        complex.factorise()
     }
 
     fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
         for ((c, r), i) in self.rhs_c.iter_mut().zip(re.iter()).zip(im.iter()) {
             *c = c64::new(*r, *i);
         }
-        self.complex.solve_in_place(&mut self.rhs_c);
+        let Some(complex) = self.complex.as_mut() else {
+            return;
+        };
+        complex.solve_in_place(&mut self.rhs_c);
         for ((c, r), i) in self.rhs_c.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
             *r = c.re;
             *i = c.im;
@@ -397,7 +578,22 @@ impl Dense {
     }
 }
 
-/// Which linear algebra a [`Radau5`](crate::Radau5) uses for its iteration
+/// Where a Jacobian is evaluated: the time \[s\], the branch of a
+/// discontinuous right-hand side there, the state, and `f(t, y)` (used by
+/// difference Jacobians; analytic ones ignore it).
+#[derive(Debug, Clone, Copy)]
+pub struct JacobianPoint<'a> {
+    /// Branch of the right-hand side at `t`.
+    pub branch: Branch,
+    /// Time \[s\].
+    pub t: f64,
+    /// State.
+    pub y: &'a [f64],
+    /// `f(t, y)`.
+    pub f: &'a [f64],
+}
+
+/// Which linear algebra an implicit integrator uses for its iteration
 /// matrices.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
@@ -411,24 +607,35 @@ pub enum LinearSolver {
     /// [`DENSE_MAX_DIM`](crate::DENSE_MAX_DIM) states).
     Dense,
     /// Sparse LU on the declared pattern (refused for a system without one).
+    /// The Jacobian comes from the system's sparse Jacobian, or else from
+    /// differences coloured by the pattern; a dense analytic Jacobian is not
+    /// gathered (its `n x n` buffer is what this path avoids).
     Sparse,
 }
 
-/// The iteration matrices, dense or sparse.
-pub(crate) enum Linear {
+/// The iteration matrices of one integrator run, dense or sparse, with the
+/// Jacobian they are built from.
+#[derive(Clone)]
+pub struct IterationMatrices {
+    inner: Inner,
+}
+
+#[derive(Clone)]
+enum Inner {
     Dense(Box<Dense>),
+    /// Sparse LU, and the symbolic analyses done so far.
     Sparse(Box<Sparse>, u64),
 }
 
-impl std::fmt::Debug for Linear {
+impl std::fmt::Debug for IterationMatrices {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Dense(d) => f
+        match &self.inner {
+            Inner::Dense(d) => f
                 .debug_struct("Dense")
                 .field("n", &d.n)
                 .field("source", &d.source)
                 .finish_non_exhaustive(),
-            Self::Sparse(s, _) => f
+            Inner::Sparse(s, _) => f
                 .debug_struct("Sparse")
                 .field("n", &s.n)
                 .field("nnz", &s.pattern.nnz())
@@ -439,21 +646,63 @@ impl std::fmt::Debug for Linear {
     }
 }
 
-/// What `Linear::build` was asked for and could not do.
+/// What [`IterationMatrices::build`] was asked for and could not do.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) enum BuildError {
-    /// Dense refused: dimension above the limit.
+pub enum BuildError {
+    /// Dense refused: dimension above [`DENSE_MAX_DIM`].
     DenseTooLarge,
     /// Sparse asked for without a pattern.
     NoPattern,
+    /// The pattern does not fit, or its analysis failed.
     Setup(SetupError),
 }
 
-impl Linear {
-    /// Chooses and allocates the linear algebra for `system` at time `t`.
-    pub(crate) fn build<S: OdeSystem + ?Sized>(
+impl SetupError {
+    /// The integrator error for a pattern read at time `t` \[s\].
+    #[must_use]
+    pub fn into_ode_error(self, t: f64) -> OdeError {
+        match self {
+            Self::Pattern(reason) => OdeError::InvalidPattern { t, reason },
+            Self::Analysis(reason) => OdeError::InvalidPattern {
+                t,
+                reason: format!("sparse symbolic analysis failed: {reason}"),
+            },
+        }
+    }
+}
+
+impl BuildError {
+    /// The integrator error for integrator `method` on a system of `dim`
+    /// states, set up at time `t` \[s\].
+    #[must_use]
+    pub fn into_ode_error(self, method: &'static str, dim: usize, t: f64) -> OdeError {
+        match self {
+            Self::DenseTooLarge => OdeError::DenseTooLarge {
+                method,
+                dim,
+                limit: DENSE_MAX_DIM,
+            },
+            Self::NoPattern => OdeError::InvalidPattern {
+                t,
+                reason: "the sparse linear solver was chosen but the system declares no \
+                         Jacobian pattern"
+                    .to_string(),
+            },
+            Self::Setup(s) => s.into_ode_error(t),
+        }
+    }
+}
+
+impl IterationMatrices {
+    /// Chooses and allocates the linear algebra for `system` at time `t`
+    /// \[s\]: the real matrix always, the complex one when `with_complex`.
+    ///
+    /// # Errors
+    /// [`BuildError`] when the choice cannot be honoured.
+    pub fn build<S: OdeSystem + ?Sized>(
         system: &S,
         choice: LinearSolver,
+        with_complex: bool,
         t: f64,
     ) -> Result<Self, BuildError> {
         let n = system.dim();
@@ -463,14 +712,16 @@ impl Linear {
             (LinearSolver::Sparse, None) => return Err(BuildError::NoPattern),
             (LinearSolver::Sparse, Some(_)) => true,
             (LinearSolver::Dense, _) | (LinearSolver::Auto, None) => false,
-            (LinearSolver::Auto, Some(_)) => n > crate::SPARSE_FROM_DIM,
+            (LinearSolver::Auto, Some(_)) => n > SPARSE_FROM_DIM,
         };
         match (sparse, pattern) {
-            (true, Some(p)) => Sparse::new(system, key, p)
-                .map(|s| Self::Sparse(Box::new(s), 1))
+            (true, Some(p)) => Sparse::new(system, key, p, with_complex)
+                .map(|s| Self {
+                    inner: Inner::Sparse(Box::new(s), 1),
+                })
                 .map_err(BuildError::Setup),
             (_, pattern) => {
-                if n > crate::DENSE_MAX_DIM {
+                if n > DENSE_MAX_DIM {
                     return Err(BuildError::DenseTooLarge);
                 }
                 if let Some(p) = &pattern
@@ -481,32 +732,39 @@ impl Linear {
                         p.dim()
                     ))));
                 }
-                Ok(Self::Dense(Box::new(Dense::new(system, pattern))))
+                Ok(Self {
+                    inner: Inner::Dense(Box::new(Dense::new(system, pattern, with_complex))),
+                })
             }
         }
     }
 
     /// Whether this is the sparse path.
-    pub(crate) fn is_sparse(&self) -> bool {
-        matches!(self, Self::Sparse(..))
+    #[must_use]
+    pub fn is_sparse(&self) -> bool {
+        matches!(self.inner, Inner::Sparse(..))
     }
 
     /// Symbolic analyses of a sparse pattern done so far (0 on the dense path).
-    pub(crate) fn analyses(&self) -> u64 {
-        match self {
-            Self::Dense(_) => 0,
-            Self::Sparse(_, count) => *count,
+    #[must_use]
+    pub fn analyses(&self) -> u64 {
+        match &self.inner {
+            Inner::Dense(_) => 0,
+            Inner::Sparse(_, count) => *count,
         }
     }
 
-    /// Re-analyses the sparse pattern if the system's key at `t` changed.
-    /// Returns whether it did.
-    pub(crate) fn refresh_pattern<S: OdeSystem + ?Sized>(
+    /// Re-analyses the sparse pattern if the system's key at `t` \[s\]
+    /// changed. Returns whether it did.
+    ///
+    /// # Errors
+    /// [`SetupError`] when the new pattern does not fit or cannot be analysed.
+    pub fn refresh_pattern<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t: f64,
     ) -> Result<bool, SetupError> {
-        let Self::Sparse(s, count) = self else {
+        let Inner::Sparse(s, count) = &mut self.inner else {
             return Ok(false);
         };
         let key = system.jacobian_pattern_key(t);
@@ -518,26 +776,48 @@ impl Linear {
                 "pattern key changed to {key} but the system returned no pattern"
             )));
         };
-        **s = Sparse::new(system, key, pattern)?;
+        let with_complex = s.with_complex;
+        **s = Sparse::new(system, key, pattern, with_complex)?;
         *count += 1;
         Ok(true)
     }
 
-    /// Evaluates the Jacobian at `(t, y)` with `f0 = f(t, y)` known on the
-    /// right branch, counting the work in `stats`.
-    pub(crate) fn evaluate_jacobian<S: OdeSystem + ?Sized>(
+    /// Whether [`evaluate_jacobian`](Self::evaluate_jacobian) reads `f0`
+    /// (it differences the right-hand side): a caller that has no exact
+    /// `f(t, y)` at hand evaluates one only then.
+    #[must_use]
+    pub fn needs_rhs_for_jacobian(&self) -> bool {
+        let source = match &self.inner {
+            Inner::Dense(d) => d.source,
+            Inner::Sparse(s, _) => s.source,
+        };
+        matches!(source, Source::Coloured | Source::DenseDifferences)
+    }
+
+    /// Evaluates the Jacobian at `at` (differences are taken on its
+    /// branch; analytic Jacobians have none), counting the work in `stats`;
+    /// `weights` are the error weights that scale the difference
+    /// increments.
+    ///
+    /// # Errors
+    /// The system's [`RhsError`], or [`RhsError::NonFinite`] for a
+    /// non-finite entry.
+    pub fn evaluate_jacobian<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         stats: &mut Statistics,
-        t: f64,
-        y: &[f64],
-        f0: &[f64],
+        at: JacobianPoint<'_>,
         weights: &[f64],
     ) -> Result<(), RhsError> {
+        let JacobianPoint {
+            branch,
+            t,
+            y,
+            f: f0,
+        } = at;
         stats.jacobian_evaluations += 1;
-        let branch = Branch::Right;
-        match self {
-            Self::Dense(d) => {
+        match &mut self.inner {
+            Inner::Dense(d) => {
                 match (d.source, &mut d.pattern) {
                     (Source::SparseAnalytic, Some((p, values, _))) => {
                         system.sparse_jacobian(t, y, values)?;
@@ -558,7 +838,7 @@ impl Linear {
                     return Err(RhsError::NonFinite { index });
                 }
             }
-            Self::Sparse(s, _) => {
+            Inner::Sparse(s, _) => {
                 match (s.source, &mut s.coloured) {
                     (Source::Coloured, Some(coloured)) => {
                         stats.jacobian_rhs_evaluations += coloured.compute(
@@ -582,27 +862,47 @@ impl Linear {
         Ok(())
     }
 
-    /// Factorises `E1 = fac1 I - J` and `E2 = (alphn + i betan) I - J`.
-    pub(crate) fn factorise(&mut self, fac1: f64, alphn: f64, betan: f64) -> Result<(), Singular> {
-        match self {
-            Self::Dense(d) => d.factorise(fac1, alphn, betan),
-            Self::Sparse(s, _) => s.factorise(fac1, alphn, betan),
+    /// Factorises the real matrix `shift I + scale J` (implicit Euler:
+    /// `shift = 1`, `scale = -h`; Radau IIA's `E1`: `gamma/h`, `-1`).
+    ///
+    /// # Errors
+    /// [`Singular`] for a zero or non-finite pivot or entry; the real
+    /// matrix is then unusable until the next successful factorisation.
+    pub fn factorise_real(&mut self, shift: f64, scale: f64) -> Result<(), Singular> {
+        match &mut self.inner {
+            Inner::Dense(d) => d.factorise_real(shift, scale),
+            Inner::Sparse(s, _) => s.factorise_real(shift, scale),
         }
     }
 
-    /// Overwrites `v` with `E1^-1 v`.
-    pub(crate) fn solve_real(&mut self, v: &mut [f64]) {
-        match self {
-            Self::Dense(d) => d.real.solve_in_place(v),
-            Self::Sparse(s, _) => s.solve_real(v),
+    /// Factorises the complex matrix `(alpha + i beta) I - J` (Radau IIA's
+    /// `E2`).
+    ///
+    /// # Errors
+    /// [`Singular`] for a zero or non-finite pivot or entry, or when the
+    /// matrices were built without the complex one.
+    pub fn factorise_complex(&mut self, alpha: f64, beta: f64) -> Result<(), Singular> {
+        match &mut self.inner {
+            Inner::Dense(d) => d.factorise_complex(alpha, beta),
+            Inner::Sparse(s, _) => s.factorise_complex(alpha, beta),
         }
     }
 
-    /// Overwrites `(re, im)` with `E2^-1 (re + i im)`.
-    pub(crate) fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
-        match self {
-            Self::Dense(d) => d.solve_complex(re, im),
-            Self::Sparse(s, _) => s.solve_complex(re, im),
+    /// Overwrites `v` with the real matrix's inverse times `v` (unchanged
+    /// when there is no valid factorisation).
+    pub fn solve_real(&mut self, v: &mut [f64]) {
+        match &mut self.inner {
+            Inner::Dense(d) => d.real.solve_in_place(v),
+            Inner::Sparse(s, _) => s.solve_real(v),
+        }
+    }
+
+    /// Overwrites `(re, im)` with the complex matrix's inverse times
+    /// `re + i im` (unchanged when there is no valid factorisation).
+    pub fn solve_complex(&mut self, re: &mut [f64], im: &mut [f64]) {
+        match &mut self.inner {
+            Inner::Dense(d) => d.solve_complex(re, im),
+            Inner::Sparse(s, _) => s.solve_complex(re, im),
         }
     }
 }
