@@ -1,15 +1,14 @@
 //! The implicit Euler integrator: simplified Newton with a reused
 //! factorisation, fixed or adaptive steps.
 
+use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
 use railwear_ode::{
-    Branch, FiniteDifferenceJacobian, Integrator, IntegratorCore, Landing, OdeError, OdeSystem,
-    Options, RhsError, Statistics, Step, StopTimes, begin_step, check_buffer,
-    check_initial_condition, check_ready, clamp_step, eval_rhs, interpolation_end, step_size,
-    wrms_norm,
+    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
+    Statistics, Step, StopTimes, begin_step, check_buffer, check_initial_condition, check_ready,
+    clamp_step, eval_rhs, interpolation_end, step_size, wrms_norm,
 };
 
 use crate::NewtonOptions;
-use crate::matrix::IterationMatrix;
 
 /// Safety factor of the step-size controller.
 const SAFETY: f64 = 0.9;
@@ -58,14 +57,19 @@ struct Workspace {
     /// Error weights, and the magnitudes they are computed from.
     weights: Vec<f64>,
     scale: Vec<f64>,
-    /// Jacobian, column-major.
-    jac: Vec<f64>,
-    fd: FiniteDifferenceJacobian,
-    matrix: IterationMatrix,
+    /// Where the next Jacobian is evaluated: the accepted state, or the
+    /// last Newton iterate of a failed attempt; time \[s\], branch, state,
+    /// and `f` there when it is known exactly.
+    t_jac: f64,
+    branch_jac: Branch,
+    y_jac: Vec<f64>,
+    f_jac: Vec<f64>,
+    /// The Jacobian and the iteration matrix `I - h J`, dense or sparse.
+    linear: IterationMatrices,
 }
 
 impl Workspace {
-    fn new(n: usize) -> Self {
+    fn new(n: usize, linear: IterationMatrices) -> Self {
         let v = || vec![0.0; n];
         Self {
             n,
@@ -80,10 +84,24 @@ impl Workspace {
             delta: v(),
             weights: v(),
             scale: v(),
-            jac: vec![0.0; n * n],
-            fd: FiniteDifferenceJacobian::new(n),
-            matrix: IterationMatrix::new(n),
+            t_jac: 0.0,
+            branch_jac: Branch::Right,
+            y_jac: v(),
+            f_jac: v(),
+            linear,
         }
+    }
+
+    /// The next Jacobian is evaluated at the accepted state `(t, y)`; `f`
+    /// there is known exactly only right after a restart (`yp`).
+    fn jacobian_at_accepted_state(&mut self, f_known: bool) -> bool {
+        self.t_jac = self.t;
+        self.branch_jac = Branch::Right;
+        self.y_jac.copy_from_slice(&self.y);
+        if f_known {
+            self.f_jac.copy_from_slice(&self.yp);
+        }
+        f_known
     }
 }
 
@@ -99,6 +117,16 @@ struct Control {
     jac_current: bool,
     /// Accepted steps since the Jacobian was evaluated.
     jac_age: u64,
+    /// `f` at the point of the next Jacobian is in `f_jac`.
+    f_jac_known: bool,
+    /// The point of the next Jacobian is the last iterate of a failed
+    /// attempt (not the accepted state).
+    jac_point_iterate: bool,
+    /// The current Jacobian was evaluated at such an iterate.
+    jac_from_iterate: bool,
+    /// The step the iteration matrix was factorised for \[s\]; `None` when
+    /// there is no valid factorisation.
+    h_lu: Option<f64>,
     /// Hairer's `faccon`: the `eta = theta / (1 - theta)` of the last
     /// iteration that measured a rate, carried to the first iteration of the
     /// next step.
@@ -118,6 +146,10 @@ impl Control {
         jac_needed: true,
         jac_current: false,
         jac_age: 0,
+        f_jac_known: false,
+        jac_point_iterate: false,
+        jac_from_iterate: false,
+        h_lu: None,
         eta: 1.0,
         refactor_on_change: false,
         after_rejection: false,
@@ -133,6 +165,7 @@ impl Control {
 pub struct ImplicitEuler {
     options: Options,
     newton: NewtonOptions,
+    linear_solver: LinearSolver,
     stop_times: StopTimes,
     stats: Statistics,
     control: Control,
@@ -155,6 +188,7 @@ impl ImplicitEuler {
         Self {
             options,
             newton: NewtonOptions::default(),
+            linear_solver: LinearSolver::Auto,
             stop_times: StopTimes::default(),
             stats: Statistics::default(),
             control: Control::FRESH,
@@ -168,6 +202,37 @@ impl ImplicitEuler {
     pub fn with_newton(mut self, newton: NewtonOptions) -> Self {
         self.newton = newton;
         self
+    }
+
+    /// Chooses dense or sparse linear algebra (default
+    /// [`LinearSolver::Auto`]: sparse LU when the system declares a Jacobian
+    /// pattern and has more than [`railwear_linalg::SPARSE_FROM_DIM`]
+    /// states). Takes effect at the next [`Integrator::init`].
+    #[must_use]
+    pub fn with_linear_solver(mut self, solver: LinearSolver) -> Self {
+        self.linear_solver = solver;
+        self
+    }
+
+    /// The linear-algebra choice in use.
+    #[must_use]
+    pub fn linear_solver(&self) -> LinearSolver {
+        self.linear_solver
+    }
+
+    /// Whether the current run factorises its iteration matrix sparse
+    /// (false before [`Integrator::init`]).
+    #[must_use]
+    pub fn is_sparse(&self) -> bool {
+        self.ws.as_ref().is_some_and(|ws| ws.linear.is_sparse())
+    }
+
+    /// Symbolic analyses of the Jacobian pattern in the current run: one at
+    /// init, one more at each stop time where the pattern key changed (0 on
+    /// the dense path).
+    #[must_use]
+    pub fn pattern_analyses(&self) -> u64 {
+        self.ws.as_ref().map_or(0, |ws| ws.linear.analyses())
     }
 
     /// The Newton tuning in use.
@@ -224,36 +289,14 @@ fn restart_at<S: OdeSystem + ?Sized>(
 ) -> Result<(), OdeError> {
     *control = Control::FRESH;
     control.restart_pending = true;
+    ws.linear
+        .refresh_pattern(system, ws.t)
+        .map_err(|e| e.into_ode_error(ws.t))?;
     rhs_counted(system, stats, Branch::Right, ws.t, &ws.y, &mut ws.yp)
         .map_err(|source| OdeError::RhsFailed { t: ws.t, source })?;
     control.restart_pending = false;
-    ws.matrix.invalidate();
-    Ok(())
-}
-
-/// The Jacobian at `(t, y)` with `f = f(t, y)` known: analytic when the
-/// system has one, else forward differences on `branch`.
-#[allow(clippy::too_many_arguments)]
-fn evaluate_jacobian<S: OdeSystem + ?Sized>(
-    system: &S,
-    stats: &mut Statistics,
-    branch: Branch,
-    t: f64,
-    y: &[f64],
-    f: &[f64],
-    weights: &[f64],
-    fd: &mut FiniteDifferenceJacobian,
-    jac: &mut [f64],
-) -> Result<(), RhsError> {
-    stats.jacobian_evaluations += 1;
-    if system.has_jacobian() {
-        system.jacobian(t, y, jac)?;
-        if let Some(index) = jac.iter().position(|v| !v.is_finite()) {
-            return Err(RhsError::NonFinite { index });
-        }
-    } else {
-        stats.jacobian_rhs_evaluations += fd.compute(system, branch, t, y, f, weights, jac)?;
-    }
+    control.f_jac_known = ws.jacobian_at_accepted_state(true);
+    control.jac_point_iterate = false;
     Ok(())
 }
 
@@ -286,25 +329,42 @@ impl ImplicitEuler {
             .map_err(Failure::Rhs)?;
 
         if control.jac_needed {
-            evaluate_jacobian(
-                system,
-                stats,
-                branch,
-                t_new,
-                &ws.y_pred,
-                &ws.f_new,
-                &ws.weights,
-                &mut ws.fd,
-                &mut ws.jac,
-            )
-            .map_err(Failure::Rhs)?;
+            // At the accepted state (or the last iterate of a failed
+            // attempt), where differences need an exact f: evaluated here
+            // unless a restart left it.
+            if ws.linear.needs_rhs_for_jacobian() && !control.f_jac_known {
+                rhs_counted(
+                    system,
+                    stats,
+                    ws.branch_jac,
+                    ws.t_jac,
+                    &ws.y_jac,
+                    &mut ws.f_jac,
+                )
+                .map_err(Failure::Rhs)?;
+                control.f_jac_known = true;
+            }
+            ws.linear
+                .evaluate_jacobian(
+                    system,
+                    stats,
+                    JacobianPoint {
+                        branch: ws.branch_jac,
+                        t: ws.t_jac,
+                        y: &ws.y_jac,
+                        f: &ws.f_jac,
+                    },
+                    &ws.weights,
+                )
+                .map_err(Failure::Rhs)?;
             control.jac_needed = false;
             control.jac_current = true;
+            control.jac_from_iterate = control.jac_point_iterate;
             control.jac_age = 0;
-            ws.matrix.invalidate();
+            control.h_lu = None;
         }
 
-        let refactor = match ws.matrix.step() {
+        let refactor = match control.h_lu {
             None => true,
             Some(h_lu) => {
                 let change = (h / h_lu - 1.0).abs();
@@ -314,9 +374,11 @@ impl ImplicitEuler {
         if refactor {
             stats.lu_factorisations += 1;
             control.refactor_on_change = false;
-            ws.matrix
-                .factorise(&ws.jac, h)
+            control.h_lu = None;
+            ws.linear
+                .factorise_real(1.0, -h)
                 .map_err(|_| Failure::Singular)?;
+            control.h_lu = Some(h);
         }
 
         // Simplified Newton on G(y) = y - y_n - h f(t_new, y) = 0 with the
@@ -335,7 +397,7 @@ impl ImplicitEuler {
             for (((d, y), f), yk) in ws.delta.iter_mut().zip(&ws.y).zip(&ws.f_new).zip(&ws.y_new) {
                 *d = y + h * f - yk;
             }
-            ws.matrix.solve_in_place(&mut ws.delta);
+            ws.linear.solve_real(&mut ws.delta);
             stats.newton_iterations += 1;
             let norm = wrms_norm(&ws.delta, &ws.weights);
             if !norm.is_finite() {
@@ -381,7 +443,7 @@ impl ImplicitEuler {
         for ((d, yn), p) in ws.delta.iter_mut().zip(&ws.y_new).zip(&ws.y_pred) {
             *d = 0.5 * (yn - p);
         }
-        ws.matrix.solve_in_place(&mut ws.delta);
+        ws.linear.solve_real(&mut ws.delta);
         for ((s, y), yn) in ws.scale.iter_mut().zip(&ws.y).zip(&ws.y_new) {
             *s = y.abs().max(yn.abs());
         }
@@ -467,8 +529,11 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
         check_initial_condition(system, &self.options, t0, y0)?;
         self.newton.validate()?;
         let n = y0.len();
-        if self.ws.as_ref().is_none_or(|ws| ws.n != n) {
-            self.ws = Some(Workspace::new(n));
+        let linear = IterationMatrices::build(system, self.linear_solver, false, t0)
+            .map_err(|e| e.into_ode_error("implicit-euler", n, t0))?;
+        match self.ws.as_mut() {
+            Some(ws) if ws.n == n => ws.linear = linear,
+            _ => self.ws = Some(Workspace::new(n, linear)),
         }
         let Some(ws) = self.ws.as_mut() else {
             return Err(OdeError::NotInitialised);
@@ -563,12 +628,18 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
                     if matches!(failure, Failure::Newton) {
                         self.stats.newton_failures += 1;
                     }
+                    // First blame the Jacobian: retry at the same step with
+                    // a fresh one if it is old, or if Newton failed with a
+                    // Jacobian of the accepted state and has a finite last
+                    // iterate to take a new one at.
                     let stale = !self.control.jac_current;
+                    let from_iterate = self.control.jac_from_iterate;
                     let failure = match failure {
-                        // First blame the Jacobian if it is old: retry with a
-                        // fresh one at the same step.
-                        Failure::Newton | Failure::Singular if stale => {
+                        Failure::Newton | Failure::Singular
+                            if stale || (!from_iterate && self.iterate_is_finite(&failure)) =>
+                        {
                             self.control.jac_needed = true;
+                            self.jacobian_after_failure(&failure, t_new, branch);
                             continue;
                         }
                         other => other,
@@ -603,6 +674,37 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
 }
 
 impl ImplicitEuler {
+    /// Where the Jacobian of a retry after a failure with an old Jacobian
+    /// is evaluated: at the last Newton iterate when the iteration failed
+    /// and that iterate is finite (it is nearer the solution than the
+    /// accepted state, whose Jacobian has just failed), else at the
+    /// accepted state.
+    fn jacobian_after_failure(&mut self, failure: &Failure, t_new: f64, branch: Branch) {
+        let at_iterate = self.iterate_is_finite(failure);
+        let Some(ws) = self.ws.as_mut() else {
+            return;
+        };
+        if at_iterate {
+            ws.t_jac = t_new;
+            ws.branch_jac = branch;
+            ws.y_jac.copy_from_slice(&ws.y_new);
+            self.control.f_jac_known = false;
+        } else {
+            self.control.f_jac_known = ws.jacobian_at_accepted_state(false);
+        }
+        self.control.jac_point_iterate = at_iterate;
+    }
+
+    /// Whether `failure` is a Newton failure whose last iterate (in
+    /// `y_new`) is finite.
+    fn iterate_is_finite(&self, failure: &Failure) -> bool {
+        matches!(failure, Failure::Newton)
+            && self
+                .ws
+                .as_ref()
+                .is_some_and(|ws| ws.y_new.iter().all(|v| v.is_finite()))
+    }
+
     /// [`restart_at`] on this integrator's workspace.
     fn restart_now<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
         let Some(ws) = self.ws.as_mut() else {
@@ -660,6 +762,8 @@ impl ImplicitEuler {
         control.jac_age += 1;
         if control.jac_age >= self.newton.max_jacobian_age {
             control.jac_needed = true;
+            control.f_jac_known = ws.jacobian_at_accepted_state(false);
+            control.jac_point_iterate = false;
         }
         if self.options.fixed_step.is_none() {
             let mut upper = if control.after_rejection {

@@ -1,8 +1,9 @@
 //! The implicit (backward) Euler method for stiff systems,
 //! `y_{n+1} = y_n + h f(t_{n+1}, y_{n+1})`: first order, L-stable, with a
 //! simplified Newton iteration on an LU factorisation of `I - h J` (faer's
-//! in-place partial-pivoting LU, workspace allocated once in
-//! [`init`](railwear_ode::Integrator::init)) that is reused across steps.
+//! dense LU in place, or its sparse LU on the system's Jacobian pattern;
+//! workspace allocated once in [`init`](railwear_ode::Integrator::init))
+//! that is reused across steps.
 //!
 //! ```
 //! use railwear_implicit_euler::ImplicitEuler;
@@ -47,14 +48,31 @@
 //! [`NewtonOptions::max_iterations`] will not suffice, or when a value is
 //! not finite.
 //!
-//! The Jacobian comes from [`OdeSystem::jacobian`](railwear_ode::OdeSystem::jacobian)
-//! when [`has_jacobian`](railwear_ode::OdeSystem::has_jacobian) is true,
-//! else from forward differences
-//! ([`FiniteDifferenceJacobian`](railwear_ode::FiniteDifferenceJacobian),
-//! counted in `jacobian_rhs_evaluations`). It is evaluated at the predicted
-//! point `(t_{n+1}, y_pred)`, where the first Newton iteration has already
-//! evaluated `f` (CVODE's choice, so the difference quotient costs `n`
-//! evaluations, not `n + 1`). Reuse, as in CVODE and RADAU5:
+//! The Jacobian and the iteration matrix live in
+//! [`railwear_linalg::IterationMatrices`], shared with Radau IIA: dense LU,
+//! or, when the system declares a Jacobian pattern
+//! ([`OdeSystem::jacobian_pattern`](railwear_ode::OdeSystem::jacobian_pattern))
+//! and has more than [`railwear_linalg::SPARSE_FROM_DIM`] states, faer's
+//! sparse LU with the symbolic analysis done once per pattern key (again
+//! only at a stop time where the key changed); the dense path refuses more
+//! than [`railwear_linalg::DENSE_MAX_DIM`] states
+//! ([`OdeError::DenseTooLarge`](railwear_ode::OdeError::DenseTooLarge)).
+//! [`ImplicitEuler::with_linear_solver`] forces either. The values come
+//! from the system's sparse or dense analytic Jacobian, else from
+//! differences, coloured by the pattern when there is one (counted in
+//! `jacobian_rhs_evaluations`).
+//!
+//! The Jacobian is evaluated at the current **accepted state** `(t_n, y_n)`,
+//! not at the explicit predictor: for a stiff system the predictor
+//! `y_n + h y'_n` with `|h lambda| >> 1` lies far off the slow manifold,
+//! and a Jacobian taken there can steer Newton away from the solution. A
+//! Jacobian built from differences needs the exact `f(t_n, y_n)`: right
+//! after a restart it is `y'_n`; after a step (where `y'_n` is the implicit
+//! Euler slope, equal to `f` only to Newton's tolerance) it costs one more
+//! evaluation. When Newton fails with an old Jacobian, the retry at the same
+//! step evaluates the Jacobian at the **last Newton iterate** (if finite),
+//! which is nearer the step's solution than the state whose Jacobian has
+//! just failed. Reuse, as in CVODE and RADAU5:
 //! - the **Jacobian** is recomputed only at the first step, after a restart,
 //!   after a Newton failure or singular matrix with a Jacobian older than
 //!   the current step, and every [`NewtonOptions::max_jacobian_age`]
@@ -143,7 +161,6 @@
 //! [`OdeError::StepBudgetExceeded`]: railwear_ode::OdeError::StepBudgetExceeded
 
 mod integrator;
-mod matrix;
 mod newton;
 
 pub use integrator::ImplicitEuler;

@@ -53,10 +53,13 @@ fn fixed_forced_oscillator() {
 
 /// The nonlinear torsion-creep model at 2 m/s (creep damping stiffens it),
 /// fixed h = 1e-5 to 10 ms, analytic Jacobian: 1.8 Newton iterations per
-/// step; twice an aged Jacobian makes Newton fail, and the step is retried
-/// with a fresh one (2 rejected, 2 Newton failures); 22 Jacobians: the
-/// first, those due by age (every 50 steps) and those after the failures,
-/// each followed by a factorisation.
+/// step; twice an aged Jacobian makes Newton fail and the step is retried
+/// with a fresh one at the accepted state, and once more that one fails
+/// and the step is retried with one at the last iterate (3 rejected, 3
+/// Newton failures); 23 Jacobians: the first, those due by age (every 50
+/// steps) and those after the failures, each followed by a factorisation.
+/// (With the Jacobian at the explicit predictor, before: 2 rejected, 22
+/// Jacobians, 1818 RHS.)
 #[test]
 fn fixed_torsional_creep() {
     let p = TorsionalCreep::new(2.0);
@@ -66,13 +69,16 @@ fn fixed_torsional_creep() {
         &[1e-4, 0.0],
         1e-2,
     );
-    assert_eq!(counters(s), (1000, 2, 1818, 0, 22, 22, 1817, 2, 0));
+    assert_eq!(counters(s), (1000, 3, 1824, 0, 23, 23, 1823, 3, 0));
     assert_eq!(s.rhs_evaluations, 1 + s.newton_iterations);
 }
 
 /// ROBER to t = 40 (the classic interval), adaptive at rtol 1e-4, atol
 /// 1e-10, with the difference-quotient Jacobian: 3 RHS evaluations per
-/// Jacobian; RHS = init 1 + starting step 1 + Newton iterations.
+/// Jacobian; RHS = init 1 + starting step 1 + Newton iterations + one f at
+/// the accepted state for each Jacobian but the first (which uses the
+/// restart's f). (With the Jacobian at the predictor, whose f Newton had
+/// just computed, before: 733 RHS, 49 factorisations, 731 iterations.)
 #[test]
 fn adaptive_rober_finite_differences() {
     let s = run(
@@ -81,7 +87,10 @@ fn adaptive_rober_finite_differences() {
         &Rober::Y0,
         40.0,
     );
-    assert_eq!(counters(s), (461, 4, 733, 33, 11, 49, 731, 2, 0));
+    assert_eq!(counters(s), (461, 4, 753, 33, 11, 48, 741, 2, 0));
     assert_eq!(s.jacobian_rhs_evaluations, 3 * s.jacobian_evaluations);
-    assert_eq!(s.rhs_evaluations, 2 + s.newton_iterations);
+    assert_eq!(
+        s.rhs_evaluations,
+        2 + s.newton_iterations + (s.jacobian_evaluations - 1)
+    );
 }

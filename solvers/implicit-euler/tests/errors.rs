@@ -153,7 +153,9 @@ fn fixed_rhs_failure_fails_at_once() {
 /// `y' = -100 y` with h = 0.1 and a reported Jacobian of 0: simplified
 /// Newton becomes the fixed-point iteration `y <- y_n + h f(y)`, which
 /// diverges (|h lambda| = 10). Refreshing the Jacobian cannot help (it is
-/// wrong by construction), so fixed mode fails with NewtonFailed at t = 0.
+/// wrong by construction): the retry with one at the last (finite) iterate
+/// fails too (2 Newton failures), so fixed mode fails with NewtonFailed at
+/// t = 0.
 #[test]
 fn fixed_newton_failure() {
     let system = Scalar {
@@ -166,7 +168,7 @@ fn fixed_newton_failure() {
         ie.advance_to(&system, 1.0),
         Err(OdeError::NewtonFailed { t: 0.0, h: 0.1 })
     );
-    assert_eq!(ie.statistics().newton_failures, 1);
+    assert_eq!(ie.statistics().newton_failures, 2);
 }
 
 /// The same system in adaptive mode from h = 0.1: each Newton failure

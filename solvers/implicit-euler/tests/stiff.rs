@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_implicit_euler::ImplicitEuler;
-use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, Statistics};
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeError, OdeSystem, Options, Statistics};
 use railwear_validation::{Rober, TorsionalCreep, VanDerPol, WithoutJacobian};
 
 fn solve<S: OdeSystem>(
@@ -138,5 +138,54 @@ fn fixed_step_finite_difference_jacobian_matches_analytic() {
     let size = ya.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for (a, f) in ya.iter().zip(&yf) {
         assert!((a - f).abs() <= 1e-6 * size, "{ya:?} vs {yf:?}");
+    }
+}
+
+/// The adaptive controller must place its steps better than a uniform grid
+/// of the same number of steps: VDPOL (eps = 1e-6) to t = 2 at rtol = atol
+/// = 1e-6, then fixed steps h = 2 / (k N), k = 1, 2, with N the adaptive
+/// run's accepted steps. VDPOL's relaxation oscillation has fast jumps
+/// between slow phases, so uniform steps waste work on the slow phases and
+/// are too long in the jumps. Each uniform grid must lose: fail, or end at
+/// least 5 times less accurate.
+///
+/// Measured: N = 45,489 accepted steps, the adaptive run's largest relative
+/// error against the Test Set reference 4.4e-3 (first order at rtol 1e-6);
+/// uniform grids of N, 2N, 4N and 8N steps all fail Newton in the jump
+/// near t = 0.807 (h = 4.4e-5 down to 5.5e-6): the fixed-step simplified
+/// Newton, with its Jacobian at the accepted state and a retry at the last
+/// iterate, still cannot follow the jump from the previous step.
+#[test]
+fn adaptive_steps_beat_a_uniform_grid_of_the_same_count() {
+    let vdp = VanDerPol::default();
+    let options = Options::default().with_tolerances(1e-6, 1e-6);
+    let (ya, sa) = solve(&vdp, options.clone(), &VanDerPol::Y0, VanDerPol::T_END);
+    let n = sa.steps;
+    let error = |y: &[f64]| {
+        relative_errors(y, &VanDerPol::REFERENCE)
+            .into_iter()
+            .fold(0.0_f64, f64::max)
+    };
+    let e_adaptive = error(&ya);
+    eprintln!("adaptive, {n} steps: error {e_adaptive:.3e}");
+    assert!(e_adaptive < 1e-2, "adaptive error {e_adaptive:e}");
+    for k in [1u64, 2] {
+        let h = VanDerPol::T_END / (k * n) as f64;
+        let mut ie = ImplicitEuler::new(options.clone().with_fixed_step(h));
+        ie.init(&vdp, 0.0, &VanDerPol::Y0).unwrap();
+        match ie.advance_to(&vdp, VanDerPol::T_END) {
+            Ok(_) => {
+                let e_uniform = error(ie.state());
+                eprintln!("{k} x {n} uniform steps: error {e_uniform:.3e}");
+                assert!(
+                    e_uniform >= 5.0 * e_adaptive,
+                    "{k} x {n} uniform steps: {e_uniform:e} against adaptive {e_adaptive:e}"
+                );
+            }
+            Err(e) => {
+                eprintln!("{k} x {n} uniform steps: {e}");
+                assert!(matches!(e, OdeError::NewtonFailed { .. }), "{e}");
+            }
+        }
     }
 }
