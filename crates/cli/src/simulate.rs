@@ -90,7 +90,7 @@ fn prepare(a: &SimulateArgs) -> Result<(Scenario, ScenarioPlant), Failure> {
             Failure::input(anyhow::Error::new(e).context(format!("[model] of {}", a.scenario)))
         })?
     } else {
-        ScenarioPlant::Lumped(lumped)
+        ScenarioPlant::Lumped(Box::new(lumped))
     };
     plant
         .check_integrator(&scenario.run)

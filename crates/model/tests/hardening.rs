@@ -14,9 +14,12 @@ use railwear_ode::OdeSystem;
 /// its stiffness `m (2 pi f)^2` overflowed to infinity, and
 /// `railwear modes` never returned (nalgebra's eigenvalue loop on a matrix
 /// with an infinite entry). Now it is refused, naming the key.
+/// A key and the change of a mode's parameters that makes it overflow.
+type OverflowCase = (&'static str, fn(&mut ModeSpec));
+
 #[test]
 fn overflowing_mode_parameters_are_refused_naming_the_key() {
-    let cases: [(&str, fn(&mut ModeSpec)); 4] = [
+    let cases: [OverflowCase; 4] = [
         ("wheelset.vertical[0].frequency", |m| {
             m.frequency = Some(1e300);
         }),

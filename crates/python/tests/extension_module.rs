@@ -12,6 +12,8 @@
 //! which `.cargo/config.toml` does for every cargo call; this test fails
 //! when that setting is lost.
 
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::path::PathBuf;
 use std::process::Command;
 

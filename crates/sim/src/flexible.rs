@@ -35,7 +35,7 @@ pub const END_MARGIN_BAYS: usize = 6;
 #[non_exhaustive]
 pub enum ScenarioPlant {
     /// The lumped 3-DOF/extended plant of MODEL.md.
-    Lumped(Plant),
+    Lumped(Box<Plant>),
     /// The flexible track's full FE plant (TRACK.md 1.6).
     Flexible(Box<FlexiblePlant>),
 }
@@ -125,7 +125,7 @@ impl ScenarioPlant {
     /// flexible track); a track too short for the run.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
         let Some(spec) = &scenario.model.track.flexible else {
-            return Ok(Self::Lumped(Plant::new(&scenario.model)?));
+            return Ok(Self::Lumped(Box::new(Plant::new(&scenario.model)?)));
         };
         let params = spec.validate("track.flexible")?;
         let track = FlexibleTrack::new(&params)?;

@@ -743,7 +743,7 @@ impl Scenario {
             });
         }
         let samples = r.duration * self.model.speed / r.output_spacing;
-        if !(samples <= MAX_SAMPLES as f64) {
+        if samples.is_nan() || samples > MAX_SAMPLES as f64 {
             return Err(SimError::Setting {
                 key: "run.output_spacing",
                 message: format!(
@@ -754,7 +754,7 @@ impl Scenario {
         }
         let distance = r.duration * self.model.speed;
         let in_window = (b.min(distance) - a.max(0.0)).max(0.0) / r.output_spacing;
-        if !(in_window <= MAX_WINDOW_SAMPLES as f64) {
+        if in_window.is_nan() || in_window > MAX_WINDOW_SAMPLES as f64 {
             return Err(SimError::Setting {
                 key: "run.window",
                 message: format!(
@@ -783,7 +783,7 @@ impl Scenario {
                 });
             }
             let steps = r.duration / h;
-            if !(steps <= MAX_FIXED_STEPS as f64) {
+            if steps.is_nan() || steps > MAX_FIXED_STEPS as f64 {
                 return Err(SimError::Setting {
                     key: "run.integrator.step",
                     message: format!(
