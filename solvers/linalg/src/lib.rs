@@ -283,11 +283,13 @@ impl Clone for Sparse {
 }
 
 /// Why the linear algebra could not be set up.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SetupError {
     /// The pattern does not fit the system (the reason).
+    #[error("Jacobian pattern: {0}")]
     Pattern(String),
     /// faer's symbolic analysis failed (its message).
+    #[error("symbolic analysis of the Jacobian pattern failed: {0}")]
     Analysis(String),
 }
 
@@ -647,13 +649,16 @@ impl std::fmt::Debug for IterationMatrices {
 }
 
 /// What [`IterationMatrices::build`] was asked for and could not do.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BuildError {
     /// Dense refused: dimension above [`DENSE_MAX_DIM`].
+    #[error("dense linear algebra refused above {DENSE_MAX_DIM} states (use the sparse path)")]
     DenseTooLarge,
     /// Sparse asked for without a pattern.
+    #[error("sparse linear algebra needs a Jacobian pattern, and the system declares none")]
     NoPattern,
     /// The pattern does not fit, or its analysis failed.
+    #[error(transparent)]
     Setup(SetupError),
 }
 
