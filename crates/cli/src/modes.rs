@@ -46,7 +46,7 @@ pub fn run(name_or_path: &str, format: ModesFormat) -> Result<(), Failure> {
             damped_frequency: m.damped_frequency,
             damping_ratio: m.damping_ratio,
             label: &m.label,
-            kind: m.kind,
+            kind: m.kind.as_str(),
             share: m.share,
         })
         .collect();

@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use railwear_model::{ControllerSpec, DeviceSpec, ModelSpec, Plant, Support, linearise, presets};
+use railwear_model::{
+    ControllerSpec, DeviceSpec, ModeKind, ModelSpec, Plant, Support, linearise, presets, torsional_mode,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::GrowthError;
@@ -373,12 +375,7 @@ pub fn mechanisms(model: &ModelSpec, speed: f64) -> Result<Vec<Mechanism>, Growt
     let plant = Plant::new(&spec)?;
     let lin = linearise(&plant)?;
     let mut out = Vec::new();
-    if let Some(m) = lin
-        .modes
-        .iter()
-        .filter(|m| m.kind == "torsional")
-        .max_by(|a, b| a.share.total_cmp(&b.share))
-    {
+    if let Some(m) = torsional_mode(&lin.modes) {
         out.push(Mechanism {
             name: "torsion",
             frequency: m.frequency,
@@ -388,7 +385,7 @@ pub fn mechanisms(model: &ModelSpec, speed: f64) -> Result<Vec<Mechanism>, Growt
     if let Some(m) = lin
         .modes
         .iter()
-        .find(|m| m.frequency > 20.0 && (m.kind == "vertical" || m.kind == "track"))
+        .find(|m| m.frequency > 20.0 && matches!(m.kind, ModeKind::Vertical | ModeKind::Track))
     {
         out.push(Mechanism {
             name: "P2",

@@ -44,8 +44,8 @@ pub use error::{ModelError, Readable};
 pub use irregularity::{Harmonics, Irregularity, IrregularitySpec, MAX_HARMONICS, Profile, Psd};
 pub use irregularity_table::HarmonicTable;
 pub use linear::{
-    Eigenmode, Linearisation, MAX_EIGEN_ITERATIONS, WearLinearisation, eigenvalues, linearise,
-    wear_linearisation,
+    Eigenmode, Linearisation, MAX_EIGEN_ITERATIONS, ModeKind, WearLinearisation, eigenvalues,
+    linearise, torsional_mode, wear_linearisation,
 };
 pub use plant::{MAX_NEWTON_ITERATIONS, Plant, StateLayout, WearPoint};
 pub use spec::ModelSpec;

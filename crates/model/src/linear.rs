@@ -24,11 +24,57 @@ pub struct Eigenmode {
     pub damping_ratio: f64,
     /// The dominant degree of freedom's displacement state (such as `phi`, `z_t`, `z_w`, `i_act`).
     pub label: String,
-    /// What kind of degree of freedom dominates: `vertical`, `track`, `torsional` or `device`.
-    pub kind: &'static str,
+    /// What kind of degree of freedom dominates.
+    pub kind: ModeKind,
     /// The dominant degree of freedom's share of the mode's participation
     /// factors (0 to 1) [-].
     pub share: f64,
+}
+
+/// The kind of degree of freedom that dominates an eigenmode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModeKind {
+    /// A vertical (bending) mode of the wheelset, or the wheel's own mass.
+    Vertical,
+    /// The track mass `z_t`.
+    Track,
+    /// A torsional mode of the wheelset (`phi`).
+    Torsional,
+    /// The semi-active device's coil current `i_act`.
+    Device,
+}
+
+impl ModeKind {
+    /// The name written in tables and JSON: `vertical`, `track`,
+    /// `torsional` or `device`.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Vertical => "vertical",
+            Self::Track => "track",
+            Self::Torsional => "torsional",
+            Self::Device => "device",
+        }
+    }
+}
+
+impl std::fmt::Display for ModeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The torsional mode of `modes`: of the modes a torsional degree of
+/// freedom dominates, the one it dominates most (the wheelset's first
+/// torsional eigenmode, about 300 Hz in the paper). `None` when no mode is
+/// torsional.
+#[must_use]
+pub fn torsional_mode(modes: &[Eigenmode]) -> Option<&Eigenmode> {
+    modes
+        .iter()
+        .filter(|m| m.kind == ModeKind::Torsional)
+        .max_by(|a, b| a.share.total_cmp(&b.share))
 }
 
 /// The linearisation of a plant.
@@ -55,7 +101,7 @@ impl Linearisation {
 
 /// A degree of freedom: (displacement index, velocity index, mass,
 /// stiffness, label, kind).
-type Dof = (usize, Option<usize>, f64, f64, String, &'static str);
+type Dof = (usize, Option<usize>, f64, f64, String, ModeKind);
 
 fn degrees_of_freedom(plant: &Plant) -> Vec<Dof> {
     let l = plant.layout();
@@ -68,7 +114,7 @@ fn degrees_of_freedom(plant: &Plant) -> Vec<Dof> {
             m.mass,
             m.stiffness,
             names[2 * i].clone(),
-            "vertical",
+            ModeKind::Vertical,
         ));
     }
     let seg = &plant.segments()[0];
@@ -78,7 +124,7 @@ fn degrees_of_freedom(plant: &Plant) -> Vec<Dof> {
         seg.mass,
         seg.stiffness,
         "z_t".into(),
-        "track",
+        ModeKind::Track,
     ));
     for (j, m) in plant.torsional_modes().iter().enumerate() {
         let k = l.torsion + 2 * j;
@@ -88,11 +134,11 @@ fn degrees_of_freedom(plant: &Plant) -> Vec<Dof> {
             m.mass,
             m.stiffness,
             names[k].clone(),
-            "torsional",
+            ModeKind::Torsional,
         ));
     }
     if let Some(c) = l.current {
-        dofs.push((c, None, 0.0, 0.0, "i_act".into(), "device"));
+        dofs.push((c, None, 0.0, 0.0, "i_act".into(), ModeKind::Device));
     }
     dofs
 }

@@ -64,6 +64,18 @@ pub struct TrackSpec {
     pub flexible: Option<flexible::FlexibleTrackSpec>,
 }
 
+impl TrackSpec {
+    /// The sleeper spacing `d` \[m\] of the first segment, `None` when it
+    /// is continuously supported (the claims' sleeper wavelength).
+    #[must_use]
+    pub fn sleeper_spacing(&self) -> Option<f64> {
+        match self.segments.first()?.support {
+            Support::Sleepers { spacing, .. } => Some(spacing),
+            Support::Continuous => None,
+        }
+    }
+}
+
 /// A validated segment, with its boundary in time for a given speed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {

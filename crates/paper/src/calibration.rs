@@ -16,10 +16,7 @@ use railwear_sim::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::claims::{
-    C1_RATIO, C2_CONTRAST, C2_DEPTH, C3_TOLERANCE, C5_REDUCTION, C6_RATIO, modulation_depth,
-    short_wave_abrasion, torsion_nearness,
-};
+use crate::claims::{ClaimId, ClaimQuantities, c5_margin};
 
 /// A calibrated parameter: its key, its range (MODEL.md section 10) and
 /// whether it is searched on a log scale.
@@ -185,6 +182,11 @@ pub enum CalibrationError {
     /// The worker threads could not be set up, or a result is missing.
     #[error("calibration workers: {0}")]
     Worker(String),
+    /// A claim in the spec's `claims` that has no margin to calibrate on.
+    #[error(
+        "calibration claims: `{0}` has no margin (it is measured, not required): expected some of C1, C2, C3, C5, C6"
+    )]
+    NoMargin(ClaimId),
 }
 
 /// `f` of every item, on a rayon pool of `threads` threads (0: one per
@@ -371,14 +373,6 @@ pub struct Margins {
     pub reduction: f64,
 }
 
-fn ln_ratio(a: f64, b: f64) -> f64 {
-    if a > 0.0 && b > 0.0 {
-        (a / b).ln()
-    } else {
-        f64::NEG_INFINITY
-    }
-}
-
 fn run_model(model: &ModelSpec, run: &RunSpec) -> Result<RunOutput, SimError> {
     let plant = Plant::new(model)?;
     run_plant("calibration", &plant, run, None)
@@ -419,30 +413,15 @@ fn margins_on(
     let (e3, e4) = (e3?, e4?);
     let plant = Plant::new(&e4_model)?;
     let modes = railwear_model::linearise(&plant)?.modes;
-    let torsion = modes
-        .iter()
-        .filter(|m| m.kind == "torsional")
-        .max_by(|a, b| a.share.total_cmp(&b.share))
-        .map_or(f64::NAN, |m| m.frequency);
-    let d = match e4_model.track.segments[0].support {
-        Support::Sleepers { spacing, .. } => spacing,
-        Support::Continuous => f64::NAN,
-    };
-    let ratio = e4.summary.abrasion.mean / e3.summary.abrasion.mean;
-    let depth4 = modulation_depth(&e4, d);
-    let depth3 = modulation_depth(&e3, d);
-    let expected = plant.speed() / torsion;
-    let lambda = e4.summary.dominant_wavelength_creepage.unwrap_or(f64::NAN);
-    let nearness = torsion_nearness(&modes, plant.speed(), lambda);
-    let c3 = (1.0 - (lambda / expected - 1.0).abs() / C3_TOLERANCE)
-        .min(nearness.ln() / std::f64::consts::LN_2);
-    let r6 = short_wave_abrasion(&e3) / short_wave_abrasion(&e4);
+    let torsion = railwear_model::torsional_mode(&modes).map_or(f64::NAN, |m| m.frequency);
+    let d = e4_model.track.sleeper_spacing().unwrap_or(f64::NAN);
+    let q = ClaimQuantities::measure(&e3, &e4, &modes, plant.speed(), d, torsion);
     let mut m = Margins {
-        c1: ln_ratio(ratio, C1_RATIO),
-        c2: ln_ratio(depth4, C2_DEPTH).min(ln_ratio(depth4, C2_CONTRAST * depth3)),
-        c3: if c3.is_finite() { c3 } else { -10.0 },
+        c1: q.c1_margin(),
+        c2: q.c2_margin(),
+        c3: q.c3_margin(),
         c5: f64::NAN,
-        c6: ln_ratio(C6_RATIO, r6),
+        c6: q.c6_margin(),
         gain: f64::NAN,
         reduction: f64::NAN,
     };
@@ -458,10 +437,7 @@ fn margins_on(
         if let Some(s) = out.case("semi-active") {
             m.gain = out.gain;
             m.reduction = s.max_reduction;
-            m.c5 = ln_ratio(1.0 - C5_REDUCTION, 1.0 - s.max_reduction).min(ln_ratio(
-                1.0 - s.short_wave_reduction,
-                1.0 - s.long_wave_reduction,
-            ));
+            m.c5 = c5_margin(s);
         }
     }
     Ok(m)
@@ -528,8 +504,9 @@ pub fn worst_margins(
 pub struct CalibrationSpec {
     /// The keys searched (each in [`PARAMETERS`]).
     pub keys: Vec<String>,
-    /// Claims the objective asks for, a subset of `["C1", "C2", "C3", "C5", "C6"]`.
-    pub claims: Vec<String>,
+    /// Claims the objective asks for, some of C1, C2, C3, C5, C6 (C4 has
+    /// no margin and is refused).
+    pub claims: Vec<ClaimId>,
     /// The safety margin wanted on each claim (in its margin's units; 0.2
     /// is about 20 % past a ratio criterion).
     pub safety: f64,
@@ -574,13 +551,14 @@ pub struct Calibration {
 pub fn penalty(spec: &CalibrationSpec, m: &Margins) -> f64 {
     let mut p = 0.0;
     for c in &spec.claims {
-        let margin = match c.as_str() {
-            "C1" => m.c1,
-            "C2" => m.c2,
-            "C3" => m.c3,
-            "C5" => m.c5,
-            "C6" => m.c6,
-            _ => continue,
+        let margin = match c {
+            ClaimId::C1 => m.c1,
+            ClaimId::C2 => m.c2,
+            ClaimId::C3 => m.c3,
+            ClaimId::C5 => m.c5,
+            ClaimId::C6 => m.c6,
+            // Refused by `calibrate` before any run.
+            ClaimId::C4 => continue,
         };
         let margin = if margin.is_nan() {
             -10.0
@@ -634,7 +612,10 @@ pub fn calibrate(
         .zip(&x0)
         .map(|(p, v)| to_unit(p, *v).clamp(0.0, 1.0))
         .collect();
-    let e7_budget = if spec.claims.iter().any(|c| c == "C5") {
+    if let Some(&c) = spec.claims.iter().find(|c| !c.has_margin()) {
+        return Err(CalibrationError::NoMargin(c));
+    }
+    let e7_budget = if spec.claims.contains(&ClaimId::C5) {
         spec.e7_budget
     } else {
         0
@@ -786,13 +767,12 @@ pub fn recorded(family: &str) -> Option<(&'static str, CalibrationSpec)> {
             .map(|p| p.key.to_string())
             .collect()
     };
-    let strs = |v: &[&str]| v.iter().map(|s| (*s).to_string()).collect();
     match family {
         "paper" => Some((
             "paper-defaults",
             CalibrationSpec {
                 keys: keys(false),
-                claims: strs(&["C1", "C2", "C3", "C6"]),
+                claims: vec![ClaimId::C1, ClaimId::C2, ClaimId::C3, ClaimId::C6],
                 safety: 0.2,
                 regularisation: 0.05,
                 evaluations: 5000,
@@ -804,7 +784,13 @@ pub fn recorded(family: &str) -> Option<(&'static str, CalibrationSpec)> {
             "extended",
             CalibrationSpec {
                 keys: keys(true),
-                claims: strs(&["C1", "C2", "C3", "C5", "C6"]),
+                claims: vec![
+                    ClaimId::C1,
+                    ClaimId::C2,
+                    ClaimId::C3,
+                    ClaimId::C5,
+                    ClaimId::C6,
+                ],
                 safety: 0.2,
                 regularisation: 0.05,
                 evaluations: 600,

@@ -1,8 +1,9 @@
 //! The paper's claims C1 to C6 (MODEL.md section 9), each turned into a
 //! measured quantity and a criterion fixed before calibrating.
 
+use railwear_model::ModeKind;
 use railwear_model::measures::Spectrum;
-use railwear_sim::{RunOutput, SHORT_WAVES};
+use railwear_sim::{Case, RunOutput, SHORT_WAVES};
 use serde::{Deserialize, Serialize};
 
 use crate::Experiments;
@@ -34,7 +35,7 @@ pub fn torsion_nearness(modes: &[railwear_model::Eigenmode], v: f64, lambda: f64
     let mut d_other = f64::INFINITY;
     for m in modes {
         let d = (m.damped_frequency - f).abs();
-        if m.kind == "torsional" {
+        if m.kind == ModeKind::Torsional {
             d_torsion = d_torsion.min(d);
         } else if m.damped_frequency > 0.0 {
             d_other = d_other.min(d);
@@ -56,6 +57,250 @@ pub const C5_REDUCTION: f64 = 0.65;
 /// the wear number W, reported beside it.
 pub const C6_RATIO: f64 = 0.7;
 
+/// One of the paper's claims C1 to C6 (MODEL.md section 9).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
+pub enum ClaimId {
+    /// E4 / E3 of the window mean of |w| (the sleepers double the abrasion).
+    C1,
+    /// The abrasion modulated at the sleeper wavelength.
+    C2,
+    /// The corrugation wavelength set by the torsional mode.
+    C3,
+    /// E6 / E5 against E4 / E3 (measured, not required: no margin).
+    C4,
+    /// The semi-active track cuts the window max of |w| by about 75 %.
+    C5,
+    /// The continuously supported track has less short-wave abrasion.
+    C6,
+}
+
+impl ClaimId {
+    /// Every claim, in order.
+    pub const ALL: [Self; 6] = [Self::C1, Self::C2, Self::C3, Self::C4, Self::C5, Self::C6];
+
+    /// `C1` to `C6`.
+    #[must_use]
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::C1 => "C1",
+            Self::C2 => "C2",
+            Self::C3 => "C3",
+            Self::C4 => "C4",
+            Self::C5 => "C5",
+            Self::C6 => "C6",
+        }
+    }
+
+    /// Whether the claim has a calibration margin (all but C4, which is
+    /// measured and explained rather than required).
+    #[must_use]
+    pub fn has_margin(self) -> bool {
+        self != Self::C4
+    }
+}
+
+impl std::fmt::Display for ClaimId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A claim id that is not one of `C1` to `C6`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown claim `{0}`: expected one of C1, C2, C3, C4, C5, C6")]
+pub struct UnknownClaim(pub String);
+
+impl std::str::FromStr for ClaimId {
+    type Err = UnknownClaim;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.as_str() == s)
+            .ok_or_else(|| UnknownClaim(s.to_string()))
+    }
+}
+
+/// `a / b`, or `-inf` margin material: the log of a ratio of positive
+/// numbers, `-inf` when either is not positive.
+fn ln_ratio(a: f64, b: f64) -> f64 {
+    if a > 0.0 && b > 0.0 {
+        (a / b).ln()
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
+/// The quantities behind C1, C2, C3 and C6, measured once from E3 and E4
+/// and the E4 plant's modes: the claims' verdicts ([`evaluate`]) and the
+/// calibration's margins (`calibration::margins`) both read them, so a
+/// changed criterion reaches both.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimQuantities {
+    /// Window mean of |w| in E3 and E4 \[N\].
+    pub e3_mean: f64,
+    /// See `e3_mean`.
+    pub e4_mean: f64,
+    /// Sleeper spacing d \[m\].
+    pub sleeper_spacing: f64,
+    /// Modulation depth of |w| at d in E3 and E4 (see [`modulation_depth`]) [-].
+    pub e3_depth: f64,
+    /// See `e3_depth`.
+    pub e4_depth: f64,
+    /// `v / f_torsion` \[m\].
+    pub expected_wavelength: f64,
+    /// The torsional mode's frequency f_torsion \[Hz\].
+    pub torsion_frequency: f64,
+    /// E4's dominant short wavelength of the creepage eps \[m\] (NaN: none).
+    pub e4_wavelength_creepage: f64,
+    /// E4's dominant short wavelength of the wear number W \[m\] (NaN: none).
+    pub e4_wavelength_wear_number: f64,
+    /// E3's dominant short wavelength of eps \[m\] (NaN: none).
+    pub e3_wavelength_creepage: f64,
+    /// [`torsion_nearness`] at E4's dominant wavelength of eps [-].
+    pub nearness: f64,
+    /// Short-wave amplitude of the abrasion rate w in E3 and E4 \[N\].
+    pub e3_short_wave_abrasion: f64,
+    /// See `e3_short_wave_abrasion`.
+    pub e4_short_wave_abrasion: f64,
+    /// Short-wave amplitude of the wear number W in E3 and E4 \[J/m\].
+    pub e3_short_wave_wear: f64,
+    /// See `e3_short_wave_wear`.
+    pub e4_short_wave_wear: f64,
+}
+
+impl ClaimQuantities {
+    /// Measures the quantities from E3 and E4 of one family, the E4
+    /// plant's `modes` (for C3's mechanism), its speed `speed` \[m/s\], its
+    /// sleeper spacing `sleeper_spacing` \[m\] and torsional frequency
+    /// `torsion_frequency` \[Hz\].
+    #[must_use]
+    pub fn measure(
+        e3: &RunOutput,
+        e4: &RunOutput,
+        modes: &[railwear_model::Eigenmode],
+        speed: f64,
+        sleeper_spacing: f64,
+        torsion_frequency: f64,
+    ) -> Self {
+        let e4_wavelength_creepage = e4.summary.dominant_wavelength_creepage.unwrap_or(f64::NAN);
+        Self {
+            e3_mean: e3.summary.abrasion.mean,
+            e4_mean: e4.summary.abrasion.mean,
+            sleeper_spacing,
+            e3_depth: modulation_depth(e3, sleeper_spacing),
+            e4_depth: modulation_depth(e4, sleeper_spacing),
+            expected_wavelength: speed / torsion_frequency,
+            torsion_frequency,
+            e4_wavelength_creepage,
+            e4_wavelength_wear_number: e4
+                .summary
+                .dominant_wavelength_wear_number
+                .unwrap_or(f64::NAN),
+            e3_wavelength_creepage: e3.summary.dominant_wavelength_creepage.unwrap_or(f64::NAN),
+            nearness: torsion_nearness(modes, speed, e4_wavelength_creepage),
+            e3_short_wave_abrasion: short_wave_abrasion(e3),
+            e4_short_wave_abrasion: short_wave_abrasion(e4),
+            e3_short_wave_wear: short_wave_wear(e3),
+            e4_short_wave_wear: short_wave_wear(e4),
+        }
+    }
+
+    /// C1's quantity, E4 / E3 of the window mean of |w| [-].
+    #[must_use]
+    pub fn c1_ratio(&self) -> f64 {
+        ratio(self.e4_mean, self.e3_mean)
+    }
+
+    /// C1 holds: the ratio above [`C1_RATIO`].
+    #[must_use]
+    pub fn c1_holds(&self) -> bool {
+        self.c1_ratio() > C1_RATIO
+    }
+
+    /// C1's margin `ln(ratio / 2)`.
+    #[must_use]
+    pub fn c1_margin(&self) -> f64 {
+        ln_ratio(self.c1_ratio(), C1_RATIO)
+    }
+
+    /// C2 holds: E4's depth at least [`C2_DEPTH`] and [`C2_CONTRAST`] times E3's.
+    #[must_use]
+    pub fn c2_holds(&self) -> bool {
+        self.e4_depth >= C2_DEPTH && self.e4_depth >= C2_CONTRAST * self.e3_depth
+    }
+
+    /// C2's margin `min(ln(depth / 0.25), ln(depth / (2 depth_E3)))`.
+    #[must_use]
+    pub fn c2_margin(&self) -> f64 {
+        ln_ratio(self.e4_depth, C2_DEPTH).min(ln_ratio(self.e4_depth, C2_CONTRAST * self.e3_depth))
+    }
+
+    /// C3's relative distance of the dominant wavelength from `v / f_torsion` [-].
+    fn c3_distance(&self) -> f64 {
+        (self.e4_wavelength_creepage / self.expected_wavelength - 1.0).abs()
+    }
+
+    /// C3 holds: the dominant wavelength within [`C3_TOLERANCE`] of
+    /// `v / f_torsion`, and the torsional mode nearer to its frequency than
+    /// any other by more than [`C3_NEAREST`].
+    #[must_use]
+    pub fn c3_holds(&self) -> bool {
+        self.c3_distance() <= C3_TOLERANCE && self.nearness > C3_NEAREST
+    }
+
+    /// C3's margin `min(1 - distance / 0.1, log2(nearness / C3_NEAREST))`,
+    /// -10 when it is not finite (no dominant wavelength, no torsional mode).
+    #[must_use]
+    pub fn c3_margin(&self) -> f64 {
+        let m = (1.0 - self.c3_distance() / C3_TOLERANCE)
+            .min((self.nearness / C3_NEAREST).ln() / std::f64::consts::LN_2);
+        if m.is_finite() { m } else { -10.0 }
+    }
+
+    /// C6's quantity, E3 / E4 of the short-wave abrasion rate [-].
+    #[must_use]
+    pub fn c6_ratio(&self) -> f64 {
+        ratio(self.e3_short_wave_abrasion, self.e4_short_wave_abrasion)
+    }
+
+    /// C6's reading on the wear number W, E3 / E4 of its short waves [-].
+    #[must_use]
+    pub fn c6_wear_number_ratio(&self) -> f64 {
+        ratio(self.e3_short_wave_wear, self.e4_short_wave_wear)
+    }
+
+    /// C6 holds: the ratio at most [`C6_RATIO`].
+    #[must_use]
+    pub fn c6_holds(&self) -> bool {
+        self.c6_ratio() <= C6_RATIO
+    }
+
+    /// C6's margin `ln(0.7 / ratio)`.
+    #[must_use]
+    pub fn c6_margin(&self) -> f64 {
+        ln_ratio(C6_RATIO, self.c6_ratio())
+    }
+}
+
+/// C5 holds for E7's semi-active case: the window max of |w| cut by at
+/// least [`C5_REDUCTION`], the long waves more than the short ones.
+#[must_use]
+pub fn c5_holds(semi_active: &Case) -> bool {
+    semi_active.max_reduction >= C5_REDUCTION
+        && semi_active.long_wave_reduction > semi_active.short_wave_reduction
+}
+
+/// C5's margin `min(ln((1 - 0.65) / (1 - reduction)), ln((1 - short) / (1 - long)))`.
+#[must_use]
+pub fn c5_margin(semi_active: &Case) -> f64 {
+    ln_ratio(1.0 - C5_REDUCTION, 1.0 - semi_active.max_reduction).min(ln_ratio(
+        1.0 - semi_active.short_wave_reduction,
+        1.0 - semi_active.long_wave_reduction,
+    ))
+}
+
 /// One claim evaluated on one model family.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClaimResult {
@@ -73,7 +318,7 @@ pub struct ClaimResult {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Claim {
     /// `C1` to `C6`.
-    pub id: String,
+    pub id: ClaimId,
     /// The paper's words.
     pub paper: String,
     /// The quantity measured.
@@ -139,50 +384,40 @@ pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
             .collect(),
         holds,
     };
-    // C1
-    let r_full = ratio(e.e4.summary.abrasion.mean, e.e3.summary.abrasion.mean);
+    let q = ClaimQuantities::measure(
+        &e.e3,
+        &e.e4,
+        &e.modes,
+        e.speed,
+        e.sleeper_spacing,
+        e.torsion_frequency,
+    );
+    let r_full = q.c1_ratio();
     let c1 = result(
         r_full,
-        r_full > C1_RATIO,
+        q.c1_holds(),
+        vec![("e3_mean_abs_w", q.e3_mean), ("e4_mean_abs_w", q.e4_mean)],
+    );
+    let c2 = result(
+        q.e4_depth,
+        q.c2_holds(),
         vec![
-            ("e3_mean_abs_w", e.e3.summary.abrasion.mean),
-            ("e4_mean_abs_w", e.e4.summary.abrasion.mean),
+            ("e3_depth_at_d", q.e3_depth),
+            ("sleeper_spacing_m", q.sleeper_spacing),
         ],
     );
-    // C2
-    let d = e.sleeper_spacing;
-    let depth4 = modulation_depth(&e.e4, d);
-    let depth3 = modulation_depth(&e.e3, d);
-    let c2 = result(
-        depth4,
-        depth4 >= C2_DEPTH && depth4 >= C2_CONTRAST * depth3,
-        vec![("e3_depth_at_d", depth3), ("sleeper_spacing_m", d)],
-    );
-    // C3
-    let expected = e.speed / e.torsion_frequency;
-    let lam_eps =
-        e.e4.summary
-            .dominant_wavelength_creepage
-            .unwrap_or(f64::NAN);
-    let lam_w =
-        e.e4.summary
-            .dominant_wavelength_wear_number
-            .unwrap_or(f64::NAN);
-    let nearness = torsion_nearness(&e.modes, e.speed, lam_eps);
     let c3 = result(
-        lam_eps,
-        (lam_eps / expected - 1.0).abs() <= C3_TOLERANCE && nearness > C3_NEAREST,
+        q.e4_wavelength_creepage,
+        q.c3_holds(),
         vec![
-            ("torsion_nearness", nearness),
-            ("expected_wavelength_m", expected),
-            ("torsion_frequency_hz", e.torsion_frequency),
-            ("dominant_wavelength_w_number_m", lam_w),
+            ("torsion_nearness", q.nearness),
+            ("expected_wavelength_m", q.expected_wavelength),
+            ("torsion_frequency_hz", q.torsion_frequency),
             (
-                "e3_dominant_wavelength_eps_m",
-                e.e3.summary
-                    .dominant_wavelength_creepage
-                    .unwrap_or(f64::NAN),
+                "dominant_wavelength_w_number_m",
+                q.e4_wavelength_wear_number,
             ),
+            ("e3_dominant_wavelength_eps_m", q.e3_wavelength_creepage),
         ],
     );
     // C4
@@ -212,10 +447,10 @@ pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
         ],
     );
     // C5
-    let (c5_value, c5_holds, c5_details) = match e.e7.case("semi-active") {
+    let (c5_value, c5_verdict, c5_details) = match e.e7.case("semi-active") {
         Some(s) => (
             s.max_reduction,
-            s.max_reduction >= C5_REDUCTION && s.long_wave_reduction > s.short_wave_reduction,
+            c5_holds(s),
             vec![
                 ("gain_kg", e.e7.gain),
                 ("mean_reduction", s.mean_reduction),
@@ -225,19 +460,16 @@ pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
         ),
         None => (f64::NAN, false, vec![]),
     };
-    let c5 = result(c5_value, c5_holds, c5_details);
+    let c5 = result(c5_value, c5_verdict, c5_details);
     // C6, on the paper's own wear measure (the abrasion rate's short
     // waves), with MODEL.md's wear number W recorded beside it.
-    let sw3 = short_wave_wear(&e.e3);
-    let sw4 = short_wave_wear(&e.e4);
-    let r6_w_number = ratio(sw3, sw4);
-    let r6 = ratio(short_wave_abrasion(&e.e3), short_wave_abrasion(&e.e4));
+    let r6_w_number = q.c6_wear_number_ratio();
     let c6 = result(
-        r6,
-        r6 <= C6_RATIO,
+        q.c6_ratio(),
+        q.c6_holds(),
         vec![
-            ("e3_short_wave_w", short_wave_abrasion(&e.e3)),
-            ("e4_short_wave_w", short_wave_abrasion(&e.e4)),
+            ("e3_short_wave_w", q.e3_short_wave_abrasion),
+            ("e4_short_wave_w", q.e4_short_wave_abrasion),
             ("w_number_ratio_e3_over_e4", r6_w_number),
             (
                 "holds_on_w_number",
@@ -252,23 +484,23 @@ pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
 #[must_use]
 pub fn claims(families: &[Experiments]) -> Vec<Claim> {
     let per_family: Vec<Vec<ClaimResult>> = families.iter().map(evaluate).collect();
-    let texts: [(&str, &str, &str, String, &str); 6] = [
+    let texts: [(ClaimId, &str, &str, String, &str); 6] = [
         (
-            "C1",
+            ClaimId::C1,
             "The mean value is more than twice as high (with the track stiffness variation).",
             "mean |w| over 5-7 m, E4 / E3",
             format!("> {C1_RATIO}"),
             "",
         ),
         (
-            "C2",
+            ClaimId::C2,
             "The abrasion rate is significantly modulated by the variation of the track stiffness.",
             "modulation depth of |w| at the sleeper wavelength d in E4: spectral amplitude of |w| near d over mean |w|",
             format!(">= {C2_DEPTH}, and >= {C2_CONTRAST} x E3's depth at d"),
             "",
         ),
         (
-            "C3",
+            ClaimId::C3,
             "High frequency oscillations form the corrugation of the wavelength about 5 cm, which corresponds to the frequency of the torsional eigenmode of the wheelset (about 300 Hz).",
             "dominant wavelength below 20 cm in the spectrum of eps in E4 [m]",
             format!(
@@ -278,14 +510,14 @@ pub fn claims(families: &[Experiments]) -> Vec<Claim> {
             "",
         ),
         (
-            "C4",
+            ClaimId::C4,
             "With irregularities reduced to 1/10, the ratio between the track with and without the impedance variation is not as dramatic as in the previous case.",
             "mean |w| over 5-7 m, E6 / E5",
             "< E4 / E3".to_string(),
             "Measured, not required. On constant stiffness the abrasion is quadratic in the irregularity (both T and eps scale with h), so E5/E3 is close to 0.01; the sleeper forcing dk_t z0 = alpha P sin(2 pi xi/d) does not scale with h at all, so on the sleepers most of E6's abrasion is what the stiffness variation makes on a smooth rail (e6_share_from_sleepers_alone). The ratio E6/E5 therefore grows roughly a hundredfold instead of falling: the opposite of the paper's wording. The paper's result would need the stiffness variation to act only through the response (k_t(xi) z_t) and not through the static deflection (k_t(xi) z0), which is not the physics of a stiffer support under a constant load (MODEL.md sections 3 and 10).",
         ),
         (
-            "C5",
+            ClaimId::C5,
             "The controlled sleepers have potential to reduce the abrasion by about 75 %; particularly the long waves are suppressed, the amplitude of the short waves remains.",
             "reduction of the window max of |w|, semi-active (MCS-optimised k_opt) against the passive track, E7",
             format!(
@@ -295,7 +527,7 @@ pub fn claims(families: &[Experiments]) -> Vec<Claim> {
             "",
         ),
         (
-            "C6",
+            ClaimId::C6,
             "The track without impedance variation (i.e. continuously supported track) results in a significant reduction of corrugation.",
             "short-wave (0.01-0.1 m) amplitude of the abrasion rate w, E3 / E4 (the paper's corrugation: \"these high frequency oscillations [of the abrasion rate] form the corrugation\")",
             format!("<= {C6_RATIO}"),
@@ -313,7 +545,7 @@ pub fn claims(families: &[Experiments]) -> Vec<Claim> {
                 .map(|r| r.preset.clone())
                 .collect();
             Claim {
-                id: (*id).to_string(),
+                id: *id,
                 paper: (*paper).to_string(),
                 quantity: (*quantity).to_string(),
                 criterion: criterion.clone(),
@@ -328,3 +560,75 @@ pub fn claims(families: &[Experiments]) -> Vec<Claim> {
 
 /// Wavelength band of C3's search \[m\].
 pub const C3_BAND: [f64; 2] = SHORT_WAVES;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Quantities with every claim's criterion met by a factor `f` (> 1:
+    /// holds, < 1: fails), the others at unity.
+    fn quantities(f: f64) -> ClaimQuantities {
+        ClaimQuantities {
+            e3_mean: 1.0,
+            e4_mean: C1_RATIO * f,
+            sleeper_spacing: 0.6,
+            e3_depth: C2_DEPTH / C2_CONTRAST,
+            e4_depth: C2_DEPTH * f,
+            expected_wavelength: 0.05,
+            torsion_frequency: 300.0,
+            // Inside the tolerance when f > 1, outside when f < 1.
+            e4_wavelength_creepage: 0.05 * (1.0 + C3_TOLERANCE / f),
+            e4_wavelength_wear_number: 0.05,
+            e3_wavelength_creepage: 0.05,
+            nearness: C3_NEAREST * f,
+            e3_short_wave_abrasion: C6_RATIO / f,
+            e4_short_wave_abrasion: 1.0,
+            e3_short_wave_wear: 1.0,
+            e4_short_wave_wear: 1.0,
+        }
+    }
+
+    /// Verdict and margin read the same criterion: a claim holds exactly
+    /// when its margin is positive, on both sides of each threshold.
+    #[test]
+    fn verdicts_and_margins_agree_on_both_sides_of_each_criterion() {
+        for f in [0.5, 0.9, 0.999, 1.001, 1.1, 2.0] {
+            let q = quantities(f);
+            let holds = f > 1.0;
+            for (id, verdict, margin) in [
+                (ClaimId::C1, q.c1_holds(), q.c1_margin()),
+                (ClaimId::C2, q.c2_holds(), q.c2_margin()),
+                (ClaimId::C3, q.c3_holds(), q.c3_margin()),
+                (ClaimId::C6, q.c6_holds(), q.c6_margin()),
+            ] {
+                assert_eq!(verdict, holds, "{id} at factor {f}");
+                assert_eq!(margin > 0.0, holds, "{id} margin {margin} at factor {f}");
+            }
+        }
+    }
+
+    /// C3's margin is -10 when there is no dominant wavelength.
+    #[test]
+    fn c3_margin_without_a_wavelength_is_minus_ten() {
+        let mut q = quantities(2.0);
+        q.e4_wavelength_creepage = f64::NAN;
+        assert!(!q.c3_holds());
+        assert_eq!(q.c3_margin(), -10.0);
+    }
+
+    /// Claim ids read back from their names; an unknown one is an error
+    /// that lists the valid ones; serde uses the same names.
+    #[test]
+    fn claim_ids_parse_and_serialise_by_name() {
+        for id in ClaimId::ALL {
+            assert_eq!(id.as_str().parse::<ClaimId>(), Ok(id));
+            assert_eq!(
+                serde_json::to_string(&id).unwrap(),
+                format!("\"{}\"", id.as_str())
+            );
+        }
+        let e = "C7".parse::<ClaimId>().unwrap_err().to_string();
+        assert!(e.contains("`C7`") && e.contains("C1, C2"), "{e}");
+        assert!(serde_json::from_str::<ClaimId>("\"c1\"").is_err());
+    }
+}

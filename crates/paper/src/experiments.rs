@@ -1,7 +1,7 @@
 //! Running the paper's experiments E1 to E7 (MODEL.md section 9) on one
 //! model family.
 
-use railwear_model::{Plant, linearise};
+use railwear_model::{Plant, linearise, torsional_mode};
 use railwear_sim::{
     OptimiseOutput, RunOutput, RunSpec, Scenario, SimError, optimise_gain, run_plant,
 };
@@ -72,14 +72,12 @@ pub fn run_family(
     let e4_scenario = scenario(&format!("{family}-e4"), options)?;
     let plant = Plant::new(&e4_scenario.model)?;
     let modes = linearise(&plant)?.modes;
-    let torsion_frequency = modes
-        .iter()
-        .filter(|m| m.kind == "torsional")
-        .max_by(|a, b| a.share.total_cmp(&b.share))
-        .map_or(f64::NAN, |m| m.frequency);
-    let sleeper_spacing = plant.segments().first().map_or(f64::NAN, |s| {
-        2.0 * std::f64::consts::PI / s.sleeper_wavenumber
-    });
+    let torsion_frequency = torsional_mode(&modes).map_or(f64::NAN, |m| m.frequency);
+    let sleeper_spacing = e4_scenario
+        .model
+        .track
+        .sleeper_spacing()
+        .unwrap_or(f64::NAN);
     let mut runs = Vec::with_capacity(4);
     for (i, id) in [3, 4, 5, 6].iter().enumerate() {
         progress(&format!("{family} E{id}"), i, 4);

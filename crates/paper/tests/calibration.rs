@@ -5,8 +5,9 @@
 
 use railwear_methods::Method;
 use railwear_paper::calibration::{
-    CalibrationSpec, Family, Margins, calibrate, sensitivity, worst_margins,
+    CalibrationError, CalibrationSpec, Family, Margins, calibrate, sensitivity, worst_margins,
 };
+use railwear_paper::claims::ClaimId;
 use railwear_sim::{IntegratorSpec, RunSpec};
 
 fn paper() -> Family {
@@ -66,7 +67,7 @@ fn sensitivity_does_not_depend_on_the_thread_count() {
 fn calibration_does_not_depend_on_the_thread_count() {
     let spec = CalibrationSpec {
         keys: vec!["track.damping".into(), "creep.preload_ratio".into()],
-        claims: vec!["C1".into(), "C2".into()],
+        claims: vec![ClaimId::C1, ClaimId::C2],
         safety: 0.2,
         regularisation: 0.05,
         evaluations: 12,
@@ -90,4 +91,32 @@ fn calibration_does_not_depend_on_the_thread_count() {
             .collect::<Vec<_>>()
     );
     assert_eq!(a.best.objective.to_bits(), b.best.objective.to_bits());
+}
+
+/// Old behaviour: the spec's claims were strings, and one the objective did
+/// not know (`"C4"`, a typo) was silently dropped. Now they are `ClaimId`s
+/// (an unknown name does not parse), and C4, which has no margin, is
+/// refused before any run.
+#[test]
+fn a_claim_without_a_margin_is_refused() {
+    let spec = CalibrationSpec {
+        keys: vec!["track.damping".into()],
+        claims: vec![ClaimId::C1, ClaimId::C4],
+        safety: 0.2,
+        regularisation: 0.05,
+        evaluations: 12,
+        e7_budget: 0,
+        seeds: vec![],
+    };
+    let e = calibrate(&paper(), &coarse(), &spec, 1, &mut |_, _, _| {
+        panic!("no evaluation may run")
+    })
+    .unwrap_err();
+    assert!(matches!(e, CalibrationError::NoMargin(ClaimId::C4)), "{e}");
+    assert!(e.to_string().contains("`C4` has no margin"), "{e}");
+    let unknown: Result<CalibrationSpec, _> = serde_json::from_str(
+        r#"{"keys": [], "claims": ["C1", "C9"], "safety": 0.2, "regularisation": 0.05,
+            "evaluations": 1, "e7_budget": 0, "seeds": []}"#,
+    );
+    assert!(unknown.unwrap_err().to_string().contains("C9"));
 }

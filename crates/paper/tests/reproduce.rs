@@ -5,6 +5,7 @@
 
 use railwear_methods::Method;
 use railwear_paper::{ExperimentOptions, claims, reproduce, run_family};
+use railwear_paper::claims::ClaimId;
 use railwear_sim::{IntegratorSpec, RunSpec};
 
 /// At reduced resolution (2 mm output spacing, rtol 1e-6, an E7 budget of
@@ -71,7 +72,7 @@ fn reduced_reproduction_writes_everything() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn holds(family: &str, e7_evaluations: usize, ids: &[&str]) {
+fn holds(family: &str, e7_evaluations: usize, ids: &[ClaimId]) {
     let options = ExperimentOptions {
         run: None,
         e7_evaluations,
@@ -92,7 +93,11 @@ fn holds(family: &str, e7_evaluations: usize, ids: &[&str]) {
 /// these, so its budget is minimal.
 #[test]
 fn calibrated_paper_preset_holds_c1_c2_c3_c6() {
-    holds("paper", 2, &["C1", "C2", "C3", "C6"]);
+    holds(
+        "paper",
+        2,
+        &[ClaimId::C1, ClaimId::C2, ClaimId::C3, ClaimId::C6],
+    );
 }
 
 /// The calibrated `extended` preset holds C5 (window max of |w| cut by at
@@ -100,5 +105,15 @@ fn calibrated_paper_preset_holds_c1_c2_c3_c6() {
 /// and C1, C2, C3 and C6 as well.
 #[test]
 fn calibrated_extended_preset_holds_c5() {
-    holds("extended", 0, &["C1", "C2", "C3", "C5", "C6"]);
+    holds(
+        "extended",
+        0,
+        &[
+            ClaimId::C1,
+            ClaimId::C2,
+            ClaimId::C3,
+            ClaimId::C5,
+            ClaimId::C6,
+        ],
+    );
 }
