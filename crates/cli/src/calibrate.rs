@@ -67,10 +67,7 @@ pub fn run(
     let run = RunSpec::default();
     if only_sensitivity {
         let current = family_of(family)?;
-        let budget = if spec
-            .claims
-            .contains(&railwear_paper::claims::ClaimId::C5)
-        {
+        let budget = if spec.claims.contains(&railwear_paper::claims::ClaimId::C5) {
             spec.e7_budget
         } else {
             0

@@ -5,7 +5,8 @@
 use std::path::Path;
 
 use railwear_model::{
-    ControllerSpec, DeviceSpec, ModeKind, ModelSpec, Plant, Support, linearise, presets, torsional_mode,
+    ControllerSpec, DeviceSpec, ModeKind, ModelSpec, Plant, Support, linearise, presets,
+    torsional_mode,
 };
 use serde::{Deserialize, Serialize};
 

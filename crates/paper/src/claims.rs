@@ -58,9 +58,7 @@ pub const C5_REDUCTION: f64 = 0.65;
 pub const C6_RATIO: f64 = 0.7;
 
 /// One of the paper's claims C1 to C6 (MODEL.md section 9).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum ClaimId {
     /// E4 / E3 of the window mean of |w| (the sleepers double the abrasion).
     C1,
@@ -254,9 +252,15 @@ impl ClaimQuantities {
     /// -10 when it is not finite (no dominant wavelength, no torsional mode).
     #[must_use]
     pub fn c3_margin(&self) -> f64 {
-        let m = (1.0 - self.c3_distance() / C3_TOLERANCE)
-            .min((self.nearness / C3_NEAREST).ln() / std::f64::consts::LN_2);
-        if m.is_finite() { m } else { -10.0 }
+        let closeness = 1.0 - self.c3_distance() / C3_TOLERANCE;
+        let mechanism = (self.nearness / C3_NEAREST).ln() / std::f64::consts::LN_2;
+        // `f64::min` would drop a NaN part and keep the other.
+        let m = closeness.min(mechanism);
+        if closeness.is_nan() || mechanism.is_nan() || !m.is_finite() {
+            -10.0
+        } else {
+            m
+        }
     }
 
     /// C6's quantity, E3 / E4 of the short-wave abrasion rate [-].
@@ -607,7 +611,8 @@ mod tests {
         }
     }
 
-    /// C3's margin is -10 when there is no dominant wavelength.
+    /// C3's margin is -10 when there is no dominant wavelength, even with a
+    /// finite nearness (`f64::min` would have kept the nearness's part).
     #[test]
     fn c3_margin_without_a_wavelength_is_minus_ten() {
         let mut q = quantities(2.0);

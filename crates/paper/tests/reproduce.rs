@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_methods::Method;
-use railwear_paper::{ExperimentOptions, claims, reproduce, run_family};
 use railwear_paper::claims::ClaimId;
+use railwear_paper::{ExperimentOptions, claims, reproduce, run_family};
 use railwear_sim::{IntegratorSpec, RunSpec};
 
 /// At reduced resolution (2 mm output spacing, rtol 1e-6, an E7 budget of
