@@ -393,6 +393,35 @@ fn stop_times_are_landed_on_bitwise_and_restart_the_method() {
     }
 }
 
+/// An output time a few ulps before a stop time (on the flexible track an
+/// output sample and a node crossing that differ only by rounding): every
+/// method reaches the output, then the stop time, and goes on. Old
+/// behaviour: adaptive implicit Euler took the 5-ulp step to the stop time,
+/// based its next step on it, and failed with "step size fell below the
+/// minimum".
+#[test]
+fn a_stop_time_a_few_ulps_after_an_output_time_is_passed() {
+    let (p, y0) = piecewise();
+    let stop = BREAKS[0];
+    let mut output = stop;
+    for _ in 0..5 {
+        output = output.next_down();
+    }
+    for m in methods() {
+        let mut i = m.build::<railwear_validation::PiecewiseForcing>(complete(
+            m,
+            Options::default().with_tolerances(1e-6, 1e-9),
+        ));
+        i.set_stop_times(&BREAKS).unwrap();
+        i.init(&p, 0.0, &y0).unwrap();
+        i.advance_to(&p, output).unwrap();
+        i.advance_to(&p, T_END)
+            .unwrap_or_else(|e| panic!("{m}: {e}"));
+        assert_eq!(i.time().to_bits(), T_END.to_bits(), "{m}");
+        assert_eq!(i.statistics().restarts, BREAKS.len() as u64, "{m}");
+    }
+}
+
 /// A restart keeps the time, the state and the statistics (plus one
 /// restart); init resets the statistics and keeps the stop times.
 #[test]

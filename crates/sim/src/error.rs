@@ -112,7 +112,7 @@ pub enum SimError {
     /// A dense-matrix integrator asked for a plant too large for it.
     #[error(
         "`run.integrator.method` = {method} would factor a dense {states} x {states} matrix \
-         (more than {max} states are refused): use radau5 (sparse LU), cvode with \
+         (more than {max} states are refused): use radau5 or implicit-euler (sparse LU), cvode with \
          --linear-solver klu, band or gmres, or an explicit method (dopri5, rk4)"
     )]
     DenseTooLarge {

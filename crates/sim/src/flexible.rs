@@ -176,20 +176,18 @@ impl ScenarioPlant {
         }
     }
 
-    /// Checks that `run`'s integrator can handle this plant: the dense
-    /// linear algebra of implicit Euler and of CVODE's `dense` solver is
-    /// refused above [`MAX_DENSE_JACOBIAN_STATES`] states (an `n x n`
-    /// matrix per Newton iteration) instead of being allocated.
+    /// Checks that `run`'s integrator can handle this plant: CVODE's `dense`
+    /// linear solver is refused above [`MAX_DENSE_JACOBIAN_STATES`] states
+    /// (an `n x n` matrix per Newton iteration) instead of being allocated.
+    /// Radau5 and implicit Euler take the sparse LU on the plant's
+    /// Jacobian pattern by themselves (`railwear-linalg`'s `Auto`).
     ///
     /// # Errors
     /// [`SimError::DenseTooLarge`] naming the sparse alternatives.
     pub fn check_integrator(&self, run: &RunSpec) -> Result<(), SimError> {
         let dim = self.dim();
-        let dense = match run.integrator.method {
-            Method::ImplicitEuler => true,
-            Method::Cvode => run.integrator.linear_solver == LinearSolver::Dense,
-            _ => false,
-        };
+        let dense = run.integrator.method == Method::Cvode
+            && run.integrator.linear_solver == LinearSolver::Dense;
         if dense && dim > MAX_DENSE_JACOBIAN_STATES {
             return Err(SimError::DenseTooLarge {
                 method: run.integrator.method.name(),

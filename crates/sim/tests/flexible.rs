@@ -152,3 +152,30 @@ fn flexible_track_too_short_for_the_run_is_refused() {
         "{e}"
     );
 }
+
+/// CVODE's dense solver is refused on the full FE plant (thousands of
+/// states), naming the sparse alternatives; implicit Euler, which now takes
+/// the sparse LU on the plant's pattern, is accepted and runs a short
+/// stretch of the track on it.
+#[test]
+fn dense_cvode_is_refused_and_implicit_euler_runs_sparse() {
+    // flexible-f2 on 40 bays of 20 elements: above the dense limit.
+    let mut s = shortened(40, 20, 0.14, [0.6, 2.1]);
+    s.run.integrator = IntegratorSpec::adaptive(Method::Cvode, 1e-6);
+    s.run.integrator.linear_solver = railwear_methods::LinearSolver::Dense;
+    let plant = ScenarioPlant::new(&s).unwrap();
+    assert!(plant.dim() > 2000, "{} states", plant.dim());
+    let e = plant.check_integrator(&s.run).unwrap_err().to_string();
+    assert!(
+        e.contains("implicit-euler (sparse LU)") && e.contains("klu"),
+        "{e}"
+    );
+
+    let mut s = shortened(16, 10, 0.002, [0.0, 0.03]);
+    s.run.integrator = IntegratorSpec::adaptive(Method::ImplicitEuler, 1e-4);
+    let plant = ScenarioPlant::new(&s).unwrap();
+    plant.check_integrator(&s.run).unwrap();
+    let out = run_scenario(&s, None).unwrap();
+    assert!(out.summary.statistics.steps > 0);
+    assert!(out.summary.abrasion.mean.is_finite());
+}

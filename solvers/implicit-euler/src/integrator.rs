@@ -21,6 +21,13 @@ const FAC_MAX: f64 = 5.0;
 const FAIL_SHRINK: f64 = 0.25;
 /// Steps below this many ulps of `|t|` cannot advance the time reliably.
 const ROUND_OFF_ULPS: f64 = 4.0;
+/// A segment end at most this many ulps of `t` ahead (an output sample and
+/// a stop time that differ only by rounding) is reached without a step, as
+/// CVODE treats a stop time within round-off: a step that short measures
+/// nothing but round-off, and the controller would base the next step on
+/// it. The state moves by at most `|f| h`, with `h` a few hundred ulps of t
+/// (relative change below 1e-10 for the fastest track modes).
+const SLIVER_ULPS: f64 = 256.0;
 
 /// Why one step attempt failed (before any error test).
 #[derive(Debug)]
@@ -562,6 +569,9 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
             self.restart_now(system)?;
         }
         let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
+        if t_seg > t && t_seg - t <= SLIVER_ULPS * f64::EPSILON * t.abs() {
+            return self.reach_without_a_step(system, t, t_seg, is_stop);
+        }
         let fixed = self.options.fixed_step;
         let max_steps = self.options.max_steps;
 
@@ -703,6 +713,37 @@ impl ImplicitEuler {
                 .ws
                 .as_ref()
                 .is_some_and(|ws| ws.y_new.iter().all(|v| v.is_finite()))
+    }
+
+    /// Moves from `t` onto the segment end `t_seg`, a sliver of round-off
+    /// ahead (see [`SLIVER_ULPS`]), with the state unchanged; restarts there
+    /// if it is a stop time. Not counted as a step; the step the controller
+    /// wants next is kept.
+    fn reach_without_a_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        t: f64,
+        t_seg: f64,
+        is_stop: bool,
+    ) -> Result<Step, OdeError> {
+        let Some(ws) = self.ws.as_mut() else {
+            return Err(OdeError::NotInitialised);
+        };
+        ws.t_prev = t;
+        ws.y_prev.copy_from_slice(&ws.y);
+        ws.t = t_seg;
+        let landing = if is_stop {
+            self.stats.restarts += 1;
+            self.restart_now(system)?;
+            Landing::StopTime
+        } else {
+            Landing::Limit
+        };
+        Ok(Step {
+            t_start: t,
+            t_end: t_seg,
+            landing,
+        })
     }
 
     /// [`restart_at`] on this integrator's workspace.

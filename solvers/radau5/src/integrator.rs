@@ -111,6 +111,12 @@ const FIRST_SHRINK: f64 = 0.1;
 const MAX_SINGULAR: u32 = 5;
 /// Steps below this many ulps of `|t|` cannot advance the time reliably.
 const ROUND_OFF_ULPS: f64 = 4.0;
+/// A segment end at most this many ulps of `t` ahead (an output time and a
+/// stop time that differ only by rounding) is reached without a step, as
+/// CVODE treats a stop time within round-off: a step that short measures
+/// only round-off, and the controller would base the next step on it. The
+/// state moves by at most `|f| h`, `h` a few hundred ulps of t.
+const SLIVER_ULPS: f64 = 256.0;
 
 /// Tuning of the Newton iteration, the reuse of Jacobian and
 /// factorisations, and the choice of linear algebra. The defaults are
@@ -580,6 +586,25 @@ impl Radau5 {
             self.restart_now(system)?;
         }
         let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
+        if t_seg > t && t_seg - t <= SLIVER_ULPS * f64::EPSILON * t.abs() {
+            // The state and the dense output stay; the interval they cover
+            // ends at t_seg.
+            if let Some(ws) = self.ws.as_mut() {
+                ws.t = t_seg;
+            }
+            let landing = if is_stop {
+                self.stats.restarts += 1;
+                self.restart_now(system)?;
+                Landing::StopTime
+            } else {
+                Landing::Limit
+            };
+            return Ok(Step {
+                t_start: t,
+                t_end: t_seg,
+                landing,
+            });
+        }
         let fixed = self.options.fixed_step;
         let max_steps = self.options.max_steps;
         loop {
