@@ -1,5 +1,6 @@
 //! The model's error type: every parameter a user can get wrong, named.
 
+pub use railwear_ode::Readable;
 use std::path::PathBuf;
 
 use thiserror::Error;
@@ -121,23 +122,6 @@ pub enum ModelError {
         /// Length given.
         got: usize,
     },
-}
-
-/// A number for an error message: as written for everyday magnitudes
-/// (`15`, `0.001`), in scientific notation for tiny and huge ones (`1e-300`
-/// rather than 300 digits), each the shortest that reads back the same.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Readable(pub f64);
-
-impl std::fmt::Display for Readable {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let a = self.0.abs();
-        if a == 0.0 || (1e-4..1e16).contains(&a) || !a.is_finite() {
-            write!(f, "{}", self.0)
-        } else {
-            write!(f, "{:e}", self.0)
-        }
-    }
 }
 
 /// Checks that `value` is finite and strictly positive.

@@ -191,11 +191,17 @@ proptest! {
     /// The analytic sparse Jacobian (wheelset, extended, creep, torsion,
     /// moving contact, three acceleration-feedback devices with currents
     /// inside their clamps) matches central differences. Tolerance: 1e-5
-    /// of each column's scale plus 1e-6 of the entry; central differences
-    /// with steps of 1e-6 of each state's scale are accurate to ~1e-8
-    /// relative on the smooth parts; the device's clipped law is smooth
-    /// away from its kinks, which the random states avoid with high
-    /// probability and the test excludes explicitly.
+    /// of each column's scale plus 1e-6 of the entry, plus the central
+    /// difference's round-off estimate, at either of two steps (1e-6 and
+    /// 1e-4 of each state's scale).
+    ///
+    /// Old: one step, 1e-6 of the scale. A rail node's acceleration is the
+    /// small difference of large terms (the contact force 6e5 N over a
+    /// node mass), so at a 1e-8 m/s step round-off reached 4e-4 of the
+    /// entry (`frac = 0.8985, seed = 318`, kept in the regressions file;
+    /// steps of 1e-4 and 1e-5 m/s agree with the analytic entry to 1e-8).
+    /// The 1e-4 step alone crosses the devices' current clamps in other
+    /// cases (i_des at its limit), hence the two.
     #[test]
     fn sparse_jacobian_matches_finite_differences(
         frac in 0.05f64..0.95,
@@ -230,26 +236,42 @@ proptest! {
         let mut dense = vec![0.0; n * n];
         plant.jacobian(time, &y, &mut dense).unwrap();
         prop_assert_eq!(&jac, &dense);
-        let mut fp = vec![0.0; n];
-        let mut fm = vec![0.0; n];
-        for c in 0..n {
+        // Central differences at two steps, 1e-6 and 1e-4 of each state's
+        // scale; an entry passes when either matches. The small step loses
+        // to round-off where a rate is the difference of large terms, the
+        // large one to truncation next to a clamp's kink; a wrong analytic
+        // entry fails both.
+        let differences = |c: usize, relative: f64| {
             let scale: f64 = if c < nt { 1e-5 } else if c < 2 * nt { 1e-2 } else { 1e-3 };
-            let hstep = 1e-6 * scale.max(y[c].abs());
+            let hstep = relative * scale.max(y[c].abs());
+            let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
             let mut yp = y.clone();
             yp[c] += hstep;
             plant.rhs(time, &yp, &mut fp).unwrap();
             let mut ym = y.clone();
             ym[c] -= hstep;
             plant.rhs(time, &ym, &mut fm).unwrap();
+            (0..n)
+                .map(|row| {
+                    let fd = (fp[row] - fm[row]) / (2.0 * hstep);
+                    // Round-off of the central difference: ~1e-16 |f| / h.
+                    let noise = 1e-14 * fp[row].abs().max(fm[row].abs()) / hstep;
+                    (fd, noise)
+                })
+                .collect::<Vec<_>>()
+        };
+        for c in 0..n {
+            let (small, large) = (differences(c, 1e-6), differences(c, 1e-4));
             let colmax = (0..n).map(|r| jac[r + c * n].abs()).fold(0.0, f64::max);
             for row in 0..n {
-                let fd = (fp[row] - fm[row]) / (2.0 * hstep);
                 let an = jac[row + c * n];
-                // Round-off of the central difference: ~1e-16 |f| / h.
-                let noise = 1e-14 * fp[row].abs().max(fm[row].abs()) / hstep;
-                prop_assert!((fd - an).abs() <= 1e-5 * colmax + 1e-6 * an.abs() + noise + 1e-9,
-                    "d f[{}]/d y[{}] ({} / {}): analytic {} fd {}", row, c,
-                    plant.state_names()[row], plant.state_names()[c], an, fd);
+                let close = |(fd, noise): (f64, f64)| {
+                    (fd - an).abs() <= 1e-5 * colmax + 1e-6 * an.abs() + noise + 1e-9
+                };
+                prop_assert!(close(small[row]) || close(large[row]),
+                    "d f[{}]/d y[{}] ({} / {}): analytic {} fd {} (step 1e-6) {} (step 1e-4)",
+                    row, c, plant.state_names()[row], plant.state_names()[c], an,
+                    small[row].0, large[row].0);
             }
         }
     }

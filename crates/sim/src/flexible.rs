@@ -16,12 +16,10 @@ use railwear_methods::{LinearSolver, Method};
 use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrack, MAX_DENSE_JACOBIAN_STATES, MassModel, WheelPlacement,
 };
-use railwear_model::measures::{Spectrum, WindowAccumulator};
 use railwear_model::{ModelError, Plant};
 use railwear_ode::{OdeSystem, solve};
 use serde::{Deserialize, Serialize};
 
-use crate::run::{SHORT_WAVES, Summary, WindowSeries};
 use crate::{Observer, RunOutput, RunSpec, Scenario, SimError};
 
 /// Bays the wheel's path keeps from each clamped end of the rail: the
@@ -278,10 +276,7 @@ pub fn run_flexible(
     let mut force_max = vec![0.0f64; sleepers.len()];
     let mut force_sq = vec![0.0f64; sleepers.len()];
     let mut out = vec![0.0; names.len()];
-    let mut series = WindowSeries::default();
-    let mut abrasion = WindowAccumulator::default();
-    let mut wear = WindowAccumulator::default();
-    let (mut loss_events, mut loss_samples, mut was_lost) = (0usize, 0usize, false);
+    let mut tally = crate::run::WindowTally::default();
     let [w_lo, w_hi] = run.window;
     let times: Vec<f64> = (0..n_samples).map(|k| k as f64 * dt).collect();
     let start = Instant::now();
@@ -294,18 +289,12 @@ pub fn run_flexible(
             });
         }
         bounds.check(t, out[ix_n], out[ix_eps], out[ix_wheel])?;
-        let lost = out[ix_loss] > 0.5;
-        if lost {
-            loss_samples += 1;
-            if !was_lost {
-                loss_events += 1;
-            }
-        }
-        was_lost = lost;
+        tally.contact(out[ix_loss] > 0.5);
         let xi = out[ix_xi];
         if xi >= w_lo && xi <= w_hi {
-            abrasion.push(out[ix_w]);
-            wear.push(out[ix_wear]);
+            tally.abrasion.push(out[ix_w]);
+            tally.wear.push(out[ix_wear]);
+            let series = &mut tally.series;
             series.xi.push(xi);
             series.h.push(out[ix_h]);
             series.normal_force.push(out[ix_n]);
@@ -325,10 +314,7 @@ pub fn run_flexible(
         Ok::<(), SimError>(())
     })?;
     let wall_time_s = start.elapsed().as_secs_f64();
-    let dominant = |x: &[f64]| {
-        Spectrum::of(x, run.output_spacing, 8).dominant_wavelength(SHORT_WAVES[0], SHORT_WAVES[1])
-    };
-    let range = crate::run::range;
+    let series = &tally.series;
     let in_window = series.xi.len().max(1) as f64;
     let params = plant.track().params();
     let flexible = FlexibleSummary {
@@ -338,7 +324,7 @@ pub fn run_flexible(
         elements_per_bay: params.elements_per_bay,
         wheel_start: plant.placement().start,
         reference_deflection: plant.reference_deflection(),
-        rail_deflection_range: range(&series.rail_deflection),
+        rail_deflection_range: crate::run::range(&series.rail_deflection),
         devices: sleepers
             .iter()
             .enumerate()
@@ -350,30 +336,15 @@ pub fn run_flexible(
             .collect(),
         real_time_factor: (wall_time_s > 0.0).then(|| t_end / wall_time_s),
     };
-    let summary = Summary {
-        scenario: name.to_string(),
-        integrator: run.integrator.method.name().to_string(),
-        rtol: run.integrator.rtol,
-        step: run.integrator.step,
-        samples: n_samples,
-        output_spacing: run.output_spacing,
-        window: run.window,
-        abrasion: abrasion.stats(),
-        wear_number: wear.stats(),
-        dominant_wavelength_creepage: dominant(&series.creepage),
-        dominant_wavelength_wear_number: dominant(&series.wear_number),
-        dominant_wavelength_abrasion: dominant(&series.abrasion),
-        contact_loss_events: loss_events,
-        contact_loss_fraction: loss_samples as f64 / n_samples as f64,
-        normal_force_range: range(&series.normal_force),
-        irregularity_range: range(&series.h),
-        statistics: integrator.statistics(),
-        wall_time_s,
-        flexible: Some(flexible),
-    };
-    crate::run::summary_is_finite(&summary, t_end)?;
-    Ok(RunOutput {
-        summary,
-        window: series,
-    })
+    tally.into_output(
+        name,
+        run,
+        crate::run::RunTotals {
+            samples: n_samples,
+            t_end,
+            statistics: integrator.statistics(),
+            wall_time_s,
+        },
+        Some(flexible),
+    )
 }

@@ -301,12 +301,7 @@ pub fn run_plant(
     };
     let bounds = DivergenceBounds::for_plant(plant);
     let mut out = vec![0.0; names.len()];
-    let mut series = WindowSeries::default();
-    let mut abrasion = WindowAccumulator::default();
-    let mut wear = WindowAccumulator::default();
-    let mut loss_events = 0usize;
-    let mut loss_samples = 0usize;
-    let mut was_lost = false;
+    let mut tally = WindowTally::default();
     let [w_lo, w_hi] = run.window;
     let start = Instant::now();
     // The run goes in chunks of track, each with its own table of the
@@ -336,18 +331,12 @@ pub fn run_plant(
                 });
             }
             bounds.check(t, out[ix.n], out[ix.eps], out[ix.wheel])?;
-            let lost = out[ix.loss] > 0.5;
-            if lost {
-                loss_samples += 1;
-                if !was_lost {
-                    loss_events += 1;
-                }
-            }
-            was_lost = lost;
+            tally.contact(out[ix.loss] > 0.5);
             let xi = out[ix.xi];
             if xi >= w_lo && xi <= w_hi {
-                abrasion.push(out[ix.w]);
-                wear.push(out[ix.wear]);
+                tally.abrasion.push(out[ix.w]);
+                tally.wear.push(out[ix.wear]);
+                let series = &mut tally.series;
                 series.xi.push(xi);
                 series.h.push(out[ix.h]);
                 series.dk_t.push(out[ix.dk]);
@@ -366,35 +355,98 @@ pub fn run_plant(
         first = last;
     }
     let wall_time_s = start.elapsed().as_secs_f64();
-    let dominant = |x: &[f64]| {
-        Spectrum::of(x, run.output_spacing, 8).dominant_wavelength(SHORT_WAVES[0], SHORT_WAVES[1])
-    };
-    let summary = Summary {
-        scenario: name.to_string(),
-        integrator: run.integrator.method.name().to_string(),
-        rtol: run.integrator.rtol,
-        step: run.integrator.step,
-        samples: n_samples,
-        output_spacing: run.output_spacing,
-        window: run.window,
-        abrasion: abrasion.stats(),
-        wear_number: wear.stats(),
-        dominant_wavelength_creepage: dominant(&series.creepage),
-        dominant_wavelength_wear_number: dominant(&series.wear_number),
-        dominant_wavelength_abrasion: dominant(&series.abrasion),
-        contact_loss_events: loss_events,
-        contact_loss_fraction: loss_samples as f64 / n_samples as f64,
-        normal_force_range: range(&series.normal_force),
-        irregularity_range: range(&series.h),
-        statistics: integrator.statistics(),
-        wall_time_s,
-        flexible: None,
-    };
-    summary_is_finite(&summary, t_end)?;
-    Ok(RunOutput {
-        summary,
-        window: series,
-    })
+    tally.into_output(
+        name,
+        run,
+        RunTotals {
+            samples: n_samples,
+            t_end,
+            statistics: integrator.statistics(),
+            wall_time_s,
+        },
+        None,
+    )
+}
+
+/// What a run collects from its samples: the window's series and running
+/// statistics, and the contact losses over the whole run.
+#[derive(Debug, Default)]
+pub(crate) struct WindowTally {
+    /// The window's series.
+    pub(crate) series: WindowSeries,
+    /// Running statistics of w and W in the window.
+    pub(crate) abrasion: WindowAccumulator,
+    pub(crate) wear: WindowAccumulator,
+    loss_events: usize,
+    loss_samples: usize,
+    was_lost: bool,
+}
+
+/// The totals of a run that the summary reports beside the window.
+pub(crate) struct RunTotals {
+    /// Output samples over the whole run.
+    pub(crate) samples: usize,
+    /// The run's end \[s\].
+    pub(crate) t_end: f64,
+    /// The integrator's work.
+    pub(crate) statistics: railwear_ode::Statistics,
+    /// Wall time of the integration and the output \[s\].
+    pub(crate) wall_time_s: f64,
+}
+
+impl WindowTally {
+    /// Counts one sample's contact state (`lost`: the wheel is off the rail).
+    pub(crate) fn contact(&mut self, lost: bool) {
+        if lost {
+            self.loss_samples += 1;
+            if !self.was_lost {
+                self.loss_events += 1;
+            }
+        }
+        self.was_lost = lost;
+    }
+
+    /// The run's summary and window, refused when a statistic is not
+    /// finite.
+    pub(crate) fn into_output(
+        self,
+        name: &str,
+        run: &RunSpec,
+        totals: RunTotals,
+        flexible: Option<crate::FlexibleSummary>,
+    ) -> Result<RunOutput, SimError> {
+        let series = self.series;
+        let dominant = |x: &[f64]| {
+            Spectrum::of(x, run.output_spacing, 8)
+                .dominant_wavelength(SHORT_WAVES[0], SHORT_WAVES[1])
+        };
+        let summary = Summary {
+            scenario: name.to_string(),
+            integrator: run.integrator.method.name().to_string(),
+            rtol: run.integrator.rtol,
+            step: run.integrator.step,
+            samples: totals.samples,
+            output_spacing: run.output_spacing,
+            window: run.window,
+            abrasion: self.abrasion.stats(),
+            wear_number: self.wear.stats(),
+            dominant_wavelength_creepage: dominant(&series.creepage),
+            dominant_wavelength_wear_number: dominant(&series.wear_number),
+            dominant_wavelength_abrasion: dominant(&series.abrasion),
+            contact_loss_events: self.loss_events,
+            contact_loss_fraction: self.loss_samples as f64 / totals.samples as f64,
+            normal_force_range: range(&series.normal_force),
+            irregularity_range: range(&series.h),
+            statistics: totals.statistics,
+            wall_time_s: totals.wall_time_s,
+            flexible,
+        };
+        summary_is_finite(&summary, totals.t_end)?;
+        Ok(RunOutput {
+            summary,
+            window: series,
+        })
+    }
 }
 
 /// Smallest and largest value of a window's series, `None` for an empty one

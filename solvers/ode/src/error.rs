@@ -44,7 +44,7 @@ pub enum OdeError {
         got: usize,
     },
     /// A component of the initial state is NaN or infinite.
-    #[error("initial state component {index} is {value}, it must be finite")]
+    #[error("initial state component {index} is {}, it must be finite", Readable(*.value))]
     NonFiniteState {
         /// Index of the offending component.
         index: usize,
@@ -52,13 +52,13 @@ pub enum OdeError {
         value: f64,
     },
     /// The initial time is NaN or infinite.
-    #[error("initial time {t0} is not finite")]
+    #[error("initial time {} is not finite", Readable(*.t0))]
     NonFiniteTime {
         /// The time given \[s\].
         t0: f64,
     },
     /// An option is outside its valid range.
-    #[error("option `{name}` = {value} is invalid: expected {valid}")]
+    #[error("option `{name}` = {} is invalid: expected {valid}", Readable(*.value))]
     InvalidOption {
         /// Field name in [`Options`](crate::Options).
         name: &'static str,
@@ -84,7 +84,7 @@ pub enum OdeError {
         name: &'static str,
     },
     /// The target time lies before the current time.
-    #[error("end time {t_end} lies before the current time {t}")]
+    #[error("end time {} lies before the current time {}", Readable(*.t_end), Readable(*.t))]
     EndBeforeStart {
         /// The current time \[s\].
         t: f64,
@@ -92,7 +92,7 @@ pub enum OdeError {
         t_end: f64,
     },
     /// The stop times are not finite and strictly increasing.
-    #[error("stop time #{index} = {value} is not finite and greater than the one before it")]
+    #[error("stop time #{index} = {} is not finite and greater than the one before it", Readable(*.value))]
     StopTimesNotIncreasing {
         /// Index into the list given.
         index: usize,
@@ -100,7 +100,7 @@ pub enum OdeError {
         value: f64,
     },
     /// Output times are not finite and non-decreasing.
-    #[error("output time #{index} = {value} is not finite and at least the one before it")]
+    #[error("output time #{index} = {} is not finite and at least the one before it", Readable(*.value))]
     OutputTimesNotIncreasing {
         /// Index into the list given.
         index: usize,
@@ -111,7 +111,7 @@ pub enum OdeError {
     #[error("the integrator has not been initialised")]
     NotInitialised,
     /// Interpolation outside the last step.
-    #[error("cannot interpolate at t = {t}: the last step covers [{t_lo}, {t_hi}]")]
+    #[error("cannot interpolate at t = {}: the last step covers [{}, {}]", Readable(*.t), Readable(*.t_lo), Readable(*.t_hi))]
     InterpolationOutOfRange {
         /// The requested time \[s\].
         t: f64,
@@ -121,7 +121,7 @@ pub enum OdeError {
         t_hi: f64,
     },
     /// The right-hand side failed and the method could not recover by shrinking the step.
-    #[error("right-hand side failed at t = {t}: {source}")]
+    #[error("right-hand side failed at t = {}: {source}", Readable(*.t))]
     RhsFailed {
         /// The time reached \[s\].
         t: f64,
@@ -129,7 +129,7 @@ pub enum OdeError {
         source: RhsError,
     },
     /// The step budget [`Options::max_steps`](crate::Options::max_steps) was used up.
-    #[error("step budget of {max_steps} steps exceeded at t = {t}")]
+    #[error("step budget of {max_steps} steps exceeded at t = {}", Readable(*.t))]
     StepBudgetExceeded {
         /// The time reached \[s\].
         t: f64,
@@ -137,7 +137,7 @@ pub enum OdeError {
         max_steps: u64,
     },
     /// The step size fell below the minimum (or below round-off).
-    #[error("step size {h} fell below the minimum {h_min} at t = {t}")]
+    #[error("step size {} fell below the minimum {} at t = {}", Readable(*.h), Readable(*.h_min), Readable(*.t))]
     StepSizeTooSmall {
         /// The time reached \[s\].
         t: f64,
@@ -147,7 +147,7 @@ pub enum OdeError {
         h_min: f64,
     },
     /// Newton's iteration did not converge and the step could not be reduced further.
-    #[error("Newton iteration failed to converge at t = {t} (step {h})")]
+    #[error("Newton iteration failed to converge at t = {} (step {})", Readable(*.t), Readable(*.h))]
     NewtonFailed {
         /// The time reached \[s\].
         t: f64,
@@ -155,7 +155,7 @@ pub enum OdeError {
         h: f64,
     },
     /// The iteration matrix was singular.
-    #[error("singular iteration matrix at t = {t}")]
+    #[error("singular iteration matrix at t = {}", Readable(*.t))]
     SingularMatrix {
         /// The time reached \[s\].
         t: f64,
@@ -175,7 +175,7 @@ pub enum OdeError {
         limit: usize,
     },
     /// The system's sparsity pattern does not fit the system.
-    #[error("Jacobian pattern at t = {t}: {reason}")]
+    #[error("Jacobian pattern at t = {}: {reason}", Readable(*.t))]
     InvalidPattern {
         /// The time the pattern was read at \[s\].
         t: f64,
@@ -183,7 +183,7 @@ pub enum OdeError {
         reason: String,
     },
     /// A SUNDIALS routine returned an error code.
-    #[error("SUNDIALS {routine} returned {flag_name} ({flag}) at t = {t}")]
+    #[error("SUNDIALS {routine} returned {flag_name} ({flag}) at t = {}", Readable(*.t))]
     Sundials {
         /// The routine that failed.
         routine: &'static str,
@@ -206,4 +206,21 @@ pub enum OdeError {
     /// A method is not available in this build (for example CVODE without the `cvode` feature).
     #[error("integrator `{0}` is not available in this build")]
     Unavailable(&'static str),
+}
+
+/// A number for an error message: as written for everyday magnitudes
+/// (`15`, `0.001`), in scientific notation for tiny and huge ones (`1e-300`
+/// rather than 300 digits), each the shortest that reads back the same.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Readable(pub f64);
+
+impl std::fmt::Display for Readable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || (1e-4..1e16).contains(&a) || !a.is_finite() {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
 }

@@ -39,7 +39,7 @@ mod stop_times;
 mod system;
 
 pub use colouring::{ColouredDifferenceJacobian, ColumnColouring};
-pub use error::OdeError;
+pub use error::{OdeError, Readable};
 pub use integrator::{
     Integrator, IntegratorCore, Landing, Step, begin_step, check_buffer, check_initial_condition,
     check_ready, interpolation_end,

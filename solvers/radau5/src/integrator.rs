@@ -328,7 +328,7 @@ enum Failure {
 /// Radau IIA of order 5 (RADAU5). See the [crate documentation](crate).
 ///
 /// ```
-/// use railwear_ode::{Integrator, Options};
+/// use railwear_ode::{Integrator, IntegratorCore, Options};
 /// use railwear_radau5::Radau5;
 /// use railwear_validation::VanDerPol;
 ///
@@ -389,18 +389,6 @@ impl Radau5 {
         &self.tuning
     }
 
-    /// `"radau5"`.
-    #[must_use]
-    pub fn name(&self) -> &'static str {
-        "radau5"
-    }
-
-    /// The configuration.
-    #[must_use]
-    pub fn options(&self) -> &Options {
-        &self.options
-    }
-
     /// Whether the iteration matrices are on the sparse path (after
     /// [`Integrator::init`]).
     #[must_use]
@@ -420,100 +408,6 @@ impl Radau5 {
     #[must_use]
     pub fn next_step_size(&self) -> Option<f64> {
         self.options.fixed_step.or(self.control.h_next)
-    }
-
-    /// The current time \[s\] (NaN before init).
-    #[must_use]
-    pub fn time(&self) -> f64 {
-        self.ws.as_ref().map_or(f64::NAN, |ws| ws.t)
-    }
-
-    /// The current state (empty before init).
-    #[must_use]
-    pub fn state(&self) -> &[f64] {
-        self.ws.as_ref().map_or(&[], |ws| &ws.y)
-    }
-
-    /// The work done since init. `lu_factorisations` counts pairs (the real
-    /// and the complex matrix), `linear_solves` solves with both (Newton
-    /// iterations) or with the real one (error estimates).
-    #[must_use]
-    pub fn statistics(&self) -> Statistics {
-        self.stats
-    }
-
-    /// Replaces the stop times.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    pub fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// Evaluates the collocation polynomial of the last step at `t`.
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`],
-    /// [`OdeError::InterpolationOutOfRange`].
-    pub fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let ws = match (&self.ws, self.initialised) {
-            (Some(ws), true) => ws,
-            _ => return Err(OdeError::NotInitialised),
-        };
-        if y.len() != ws.n {
-            return Err(OdeError::BufferLength {
-                expected: ws.n,
-                got: y.len(),
-            });
-        }
-        let (t_lo, t_hi) = (ws.t_prev, ws.t);
-        if !(t >= t_lo && t <= t_hi) {
-            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
-        }
-        if t == t_hi || ws.h_prev == 0.0 {
-            y.copy_from_slice(&ws.y);
-            return Ok(());
-        }
-        let s = (t - t_hi) / ws.h_prev;
-        let (c1m1, c2m1) = (self.coeff.c1m1, self.coeff.c2m1);
-        let [k1, k2, k3] = &ws.cont;
-        for i in 0..ws.n {
-            y[i] = ws.y[i] + s * (k1[i] + (s - c2m1) * (k2[i] + (s - c1m1) * k3[i]));
-        }
-        Ok(())
-    }
-
-    /// Sets up the integrator at `(t0, y0)`: checks, allocates (reusing the
-    /// workspace of a previous run of the same size and pattern key), and
-    /// evaluates `f(t0, y0)`.
-    ///
-    /// # Errors
-    /// As [`Integrator::init`], plus [`OdeError::DenseTooLarge`] and
-    /// [`OdeError::InvalidPattern`].
-    pub fn init_with<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t0: f64,
-        y0: &[f64],
-    ) -> Result<(), OdeError> {
-        self.initialised = false;
-        check_initial_condition(system, &self.options, t0, y0)?;
-        self.tuning.validate()?;
-        let n = y0.len();
-        let linear = IterationMatrices::build(system, self.tuning.linear_solver, true, t0)
-            .map_err(|e| e.into_ode_error("radau5", n, t0))?;
-        let mut ws = Workspace::new(n, linear);
-        ws.t = t0;
-        ws.t_prev = t0;
-        ws.h_prev = 0.0;
-        ws.y.copy_from_slice(y0);
-        self.ws = Some(ws);
-        self.stats = Statistics::default();
-        self.control = Control::FRESH;
-        self.restart_now(system)?;
-        self.initialised = true;
-        Ok(())
     }
 
     /// Forgets the history at the current point: `f(t, y)` on the right
@@ -549,162 +443,6 @@ impl Radau5 {
             });
         }
         Ok((ws.n, ws.t))
-    }
-
-    /// Declares a discontinuity at the current time; see [`Integrator::restart`].
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`], a failing
-    /// right-hand side, a pattern that does not fit.
-    pub fn restart_with<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
-        self.check_ready(system)?;
-        self.stats.restarts += 1;
-        self.restart_now(system)
-    }
-
-    /// Takes one step; see [`Integrator::step`].
-    ///
-    /// # Errors
-    /// As [`Integrator::step`].
-    pub fn step_with<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &S,
-        t_limit: f64,
-    ) -> Result<Step, OdeError> {
-        let (_, t) = self.check_ready(system)?;
-        if t_limit.is_nan() || t_limit < t {
-            return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
-        }
-        if t_limit == t {
-            return Ok(Step {
-                t_start: t,
-                t_end: t,
-                landing: Landing::Limit,
-            });
-        }
-        if self.control.restart_pending {
-            self.restart_now(system)?;
-        }
-        let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
-        if t_seg > t && t_seg - t <= SLIVER_ULPS * f64::EPSILON * t.abs() {
-            // The state and the dense output stay; the interval they cover
-            // ends at t_seg.
-            if let Some(ws) = self.ws.as_mut() {
-                ws.t = t_seg;
-            }
-            let landing = if is_stop {
-                self.stats.restarts += 1;
-                self.restart_now(system)?;
-                Landing::StopTime
-            } else {
-                Landing::Limit
-            };
-            return Ok(Step {
-                t_start: t,
-                t_end: t_seg,
-                landing,
-            });
-        }
-        let fixed = self.options.fixed_step;
-        let max_steps = self.options.max_steps;
-        loop {
-            if self.stats.steps + self.stats.rejected_steps >= max_steps {
-                return Err(OdeError::StepBudgetExceeded { t, max_steps });
-            }
-            let h_want = match (fixed, self.control.h_next) {
-                (Some(h), _) | (None, Some(h)) => h,
-                (None, None) => self.starting_step(system, t_seg)?,
-            };
-            let (h, lands) = clamp_step(t, h_want.min(self.options.max_step), t_seg);
-            let t_new = if lands { t_seg } else { t + h };
-            let h_round_off = ROUND_OFF_ULPS * f64::EPSILON * t.abs();
-            if !lands && (t_new <= t || h <= h_round_off) {
-                return Err(OdeError::StepSizeTooSmall {
-                    t,
-                    h,
-                    h_min: h_round_off,
-                });
-            }
-            let branch = if lands && is_stop {
-                Branch::Left
-            } else {
-                Branch::Right
-            };
-            let outcome = self.attempt(system, h, t_new, branch, fixed.is_some());
-            let shrink = match outcome {
-                Ok((err, newt)) => {
-                    let (quot, accept) = self.controller(err, newt, fixed.is_some());
-                    if accept {
-                        self.accept(system, h, t_new, err, quot, lands && is_stop)?;
-                        let landing = match (lands, is_stop) {
-                            (true, true) => {
-                                self.stats.restarts += 1;
-                                self.restart_now(system)?;
-                                Landing::StopTime
-                            }
-                            (true, false) => Landing::Limit,
-                            (false, _) => Landing::Interior,
-                        };
-                        return Ok(Step {
-                            t_start: t,
-                            t_end: t_new,
-                            landing,
-                        });
-                    }
-                    // Error test failed.
-                    self.stats.rejected_steps += 1;
-                    let factor = if self.control.first {
-                        FIRST_SHRINK
-                    } else {
-                        1.0 / quot
-                    };
-                    self.control.reject = true;
-                    self.control.jac_needed = !self.control.jac_current;
-                    (factor, None)
-                }
-                Err(failure) => {
-                    self.stats.rejected_steps += 1;
-                    self.control.reject = true;
-                    self.control.jac_needed = !self.control.jac_current;
-                    let factor = match &failure {
-                        Failure::NewtonSlow(f) => {
-                            self.stats.newton_failures += 1;
-                            *f
-                        }
-                        Failure::Newton => {
-                            self.stats.newton_failures += 1;
-                            FAIL_SHRINK
-                        }
-                        Failure::Singular => {
-                            self.control.singular_in_a_row += 1;
-                            if self.control.singular_in_a_row >= MAX_SINGULAR {
-                                return Err(OdeError::SingularMatrix { t });
-                            }
-                            FAIL_SHRINK
-                        }
-                        Failure::Rhs(_) => FAIL_SHRINK,
-                    };
-                    (factor, Some(failure))
-                }
-            };
-            let (factor, failure) = shrink;
-            let as_error = |failure: Option<Failure>, h: f64, h_new: f64, h_min: f64| match failure
-            {
-                Some(Failure::Rhs(source)) => OdeError::RhsFailed { t, source },
-                Some(Failure::Newton | Failure::NewtonSlow(_)) => OdeError::NewtonFailed { t, h },
-                Some(Failure::Singular) => OdeError::SingularMatrix { t },
-                None => OdeError::StepSizeTooSmall { t, h: h_new, h_min },
-            };
-            if fixed.is_some() {
-                return Err(as_error(failure, h, h, 0.0));
-            }
-            let h_new = h * factor;
-            let h_min = self.options.min_step.max(h_round_off);
-            if h_new < self.options.min_step || h_new <= h_round_off {
-                return Err(as_error(failure, h, h_new, h_min));
-            }
-            self.control.h_next = Some(h_new);
-        }
     }
 
     /// The starting step after init: `options.initial_step`, or Hairer,
@@ -1044,41 +782,249 @@ impl Radau5 {
 }
 
 impl IntegratorCore for Radau5 {
+    /// `"radau5"`.
     fn name(&self) -> &'static str {
-        Radau5::name(self)
+        "radau5"
     }
+    /// The configuration.
     fn options(&self) -> &Options {
-        Radau5::options(self)
+        &self.options
     }
+    /// Replaces the stop times.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        Radau5::set_stop_times(self, times)
+        self.stop_times = StopTimes::new(times)?;
+        Ok(())
     }
+    /// The current time \[s\] (NaN before init).
     fn time(&self) -> f64 {
-        Radau5::time(self)
+        self.ws.as_ref().map_or(f64::NAN, |ws| ws.t)
     }
+    /// The current state (empty before init).
     fn state(&self) -> &[f64] {
-        Radau5::state(self)
+        self.ws.as_ref().map_or(&[], |ws| &ws.y)
     }
     fn has_dense_output(&self) -> bool {
         true
     }
+    /// Evaluates the collocation polynomial of the last step at `t`.
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`],
+    /// [`OdeError::InterpolationOutOfRange`].
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        Radau5::interpolate(self, t, y)
+        let ws = match (&self.ws, self.initialised) {
+            (Some(ws), true) => ws,
+            _ => return Err(OdeError::NotInitialised),
+        };
+        if y.len() != ws.n {
+            return Err(OdeError::BufferLength {
+                expected: ws.n,
+                got: y.len(),
+            });
+        }
+        let (t_lo, t_hi) = (ws.t_prev, ws.t);
+        if !(t >= t_lo && t <= t_hi) {
+            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
+        }
+        if t == t_hi || ws.h_prev == 0.0 {
+            y.copy_from_slice(&ws.y);
+            return Ok(());
+        }
+        let s = (t - t_hi) / ws.h_prev;
+        let (c1m1, c2m1) = (self.coeff.c1m1, self.coeff.c2m1);
+        let [k1, k2, k3] = &ws.cont;
+        for i in 0..ws.n {
+            y[i] = ws.y[i] + s * (k1[i] + (s - c2m1) * (k2[i] + (s - c1m1) * k3[i]));
+        }
+        Ok(())
     }
+    /// The work done since init. `lu_factorisations` counts pairs (the real
+    /// and the complex matrix), `linear_solves` solves with both (Newton
+    /// iterations) or with the real one (error estimates).
     fn statistics(&self) -> Statistics {
-        Radau5::statistics(self)
+        self.stats
     }
 }
 
 impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
+    /// Sets up the integrator at `(t0, y0)`: checks, allocates (reusing the
+    /// workspace of a previous run of the same size and pattern key), and
+    /// evaluates `f(t0, y0)`.
+    ///
+    /// # Errors
+    /// As [`Integrator::init`], plus [`OdeError::DenseTooLarge`] and
+    /// [`OdeError::InvalidPattern`].
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        self.init_with(system, t0, y0)
+        self.initialised = false;
+        check_initial_condition(system, &self.options, t0, y0)?;
+        self.tuning.validate()?;
+        let n = y0.len();
+        let linear = IterationMatrices::build(system, self.tuning.linear_solver, true, t0)
+            .map_err(|e| e.into_ode_error("radau5", n, t0))?;
+        let mut ws = Workspace::new(n, linear);
+        ws.t = t0;
+        ws.t_prev = t0;
+        ws.h_prev = 0.0;
+        ws.y.copy_from_slice(y0);
+        self.ws = Some(ws);
+        self.stats = Statistics::default();
+        self.control = Control::FRESH;
+        self.restart_now(system)?;
+        self.initialised = true;
+        Ok(())
     }
+    /// Takes one step; see [`Integrator::step`].
+    ///
+    /// # Errors
+    /// As [`Integrator::step`].
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        self.step_with(system, t_limit)
+        let (_, t) = self.check_ready(system)?;
+        if t_limit.is_nan() || t_limit < t {
+            return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
+        }
+        if t_limit == t {
+            return Ok(Step {
+                t_start: t,
+                t_end: t,
+                landing: Landing::Limit,
+            });
+        }
+        if self.control.restart_pending {
+            self.restart_now(system)?;
+        }
+        let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
+        if t_seg > t && t_seg - t <= SLIVER_ULPS * f64::EPSILON * t.abs() {
+            // The state and the dense output stay; the interval they cover
+            // ends at t_seg.
+            if let Some(ws) = self.ws.as_mut() {
+                ws.t = t_seg;
+            }
+            let landing = if is_stop {
+                self.stats.restarts += 1;
+                self.restart_now(system)?;
+                Landing::StopTime
+            } else {
+                Landing::Limit
+            };
+            return Ok(Step {
+                t_start: t,
+                t_end: t_seg,
+                landing,
+            });
+        }
+        let fixed = self.options.fixed_step;
+        let max_steps = self.options.max_steps;
+        loop {
+            if self.stats.steps + self.stats.rejected_steps >= max_steps {
+                return Err(OdeError::StepBudgetExceeded { t, max_steps });
+            }
+            let h_want = match (fixed, self.control.h_next) {
+                (Some(h), _) | (None, Some(h)) => h,
+                (None, None) => self.starting_step(system, t_seg)?,
+            };
+            let (h, lands) = clamp_step(t, h_want.min(self.options.max_step), t_seg);
+            let t_new = if lands { t_seg } else { t + h };
+            let h_round_off = ROUND_OFF_ULPS * f64::EPSILON * t.abs();
+            if !lands && (t_new <= t || h <= h_round_off) {
+                return Err(OdeError::StepSizeTooSmall {
+                    t,
+                    h,
+                    h_min: h_round_off,
+                });
+            }
+            let branch = if lands && is_stop {
+                Branch::Left
+            } else {
+                Branch::Right
+            };
+            let outcome = self.attempt(system, h, t_new, branch, fixed.is_some());
+            let shrink = match outcome {
+                Ok((err, newt)) => {
+                    let (quot, accept) = self.controller(err, newt, fixed.is_some());
+                    if accept {
+                        self.accept(system, h, t_new, err, quot, lands && is_stop)?;
+                        let landing = match (lands, is_stop) {
+                            (true, true) => {
+                                self.stats.restarts += 1;
+                                self.restart_now(system)?;
+                                Landing::StopTime
+                            }
+                            (true, false) => Landing::Limit,
+                            (false, _) => Landing::Interior,
+                        };
+                        return Ok(Step {
+                            t_start: t,
+                            t_end: t_new,
+                            landing,
+                        });
+                    }
+                    // Error test failed.
+                    self.stats.rejected_steps += 1;
+                    let factor = if self.control.first {
+                        FIRST_SHRINK
+                    } else {
+                        1.0 / quot
+                    };
+                    self.control.reject = true;
+                    self.control.jac_needed = !self.control.jac_current;
+                    (factor, None)
+                }
+                Err(failure) => {
+                    self.stats.rejected_steps += 1;
+                    self.control.reject = true;
+                    self.control.jac_needed = !self.control.jac_current;
+                    let factor = match &failure {
+                        Failure::NewtonSlow(f) => {
+                            self.stats.newton_failures += 1;
+                            *f
+                        }
+                        Failure::Newton => {
+                            self.stats.newton_failures += 1;
+                            FAIL_SHRINK
+                        }
+                        Failure::Singular => {
+                            self.control.singular_in_a_row += 1;
+                            if self.control.singular_in_a_row >= MAX_SINGULAR {
+                                return Err(OdeError::SingularMatrix { t });
+                            }
+                            FAIL_SHRINK
+                        }
+                        Failure::Rhs(_) => FAIL_SHRINK,
+                    };
+                    (factor, Some(failure))
+                }
+            };
+            let (factor, failure) = shrink;
+            let as_error = |failure: Option<Failure>, h: f64, h_new: f64, h_min: f64| match failure
+            {
+                Some(Failure::Rhs(source)) => OdeError::RhsFailed { t, source },
+                Some(Failure::Newton | Failure::NewtonSlow(_)) => OdeError::NewtonFailed { t, h },
+                Some(Failure::Singular) => OdeError::SingularMatrix { t },
+                None => OdeError::StepSizeTooSmall { t, h: h_new, h_min },
+            };
+            if fixed.is_some() {
+                return Err(as_error(failure, h, h, 0.0));
+            }
+            let h_new = h * factor;
+            let h_min = self.options.min_step.max(h_round_off);
+            if h_new < self.options.min_step || h_new <= h_round_off {
+                return Err(as_error(failure, h, h_new, h_min));
+            }
+            self.control.h_next = Some(h_new);
+        }
     }
+    /// Declares a discontinuity at the current time; see [`Integrator::restart`].
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`], a failing
+    /// right-hand side, a pattern that does not fit.
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        self.restart_with(system)
+        self.check_ready(system)?;
+        self.stats.restarts += 1;
+        self.restart_now(system)
     }
 }
 

@@ -16,7 +16,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use nalgebra::DMatrix;
-use railwear_ode::{Integrator, OdeSystem, Options, RhsError};
+use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options, RhsError};
 use railwear_radau5::Radau5;
 use railwear_validation::{LinearSystem, PiecewiseForcing, Rober, VanDerPol};
 

@@ -8,7 +8,7 @@
     clippy::needless_range_loop
 )]
 
-use railwear_ode::{Integrator, Options};
+use railwear_ode::{Integrator, IntegratorCore, Options};
 use railwear_radau5::Radau5;
 use railwear_validation::ForcedOscillator;
 

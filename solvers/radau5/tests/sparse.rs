@@ -16,8 +16,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use railwear_ode::{
-    Branch, ColouredDifferenceJacobian, FiniteDifferenceJacobian, Integrator, OdeError, OdeSystem,
-    Options, RhsError, SparsityPattern,
+    Branch, ColouredDifferenceJacobian, FiniteDifferenceJacobian, Integrator, IntegratorCore,
+    OdeError, OdeSystem, Options, RhsError, SparsityPattern,
 };
 use railwear_radau5::{LinearSolver, Radau5, Tuning};
 use railwear_validation::MassSpringChain;

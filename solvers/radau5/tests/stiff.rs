@@ -13,7 +13,7 @@
     clippy::needless_range_loop
 )]
 
-use railwear_ode::{AbsTol, Integrator, OdeSystem, Options, Statistics};
+use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, Statistics};
 use railwear_radau5::Radau5;
 use railwear_validation::{Rober, VanDerPol};
 
