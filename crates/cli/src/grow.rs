@@ -24,7 +24,9 @@ use crate::failure::Failure;
 struct TrackSummary {
     /// `passive` or `semi-active`.
     track: &'static str,
-    /// The acceleration-feedback gain k_opt \[kg\] (semi-active only).
+    /// The acceleration-feedback gain k_opt \[kg\] (semi-active only; left
+    /// out for the passive track rather than written as null).
+    #[serde(skip_serializing_if = "Option::is_none")]
     gain: Option<f64>,
     /// Total mass removed from the section \[kg\].
     removed_mass_kg: f64,
@@ -36,9 +38,12 @@ struct TrackSummary {
     growth_rate_db_per_1e5: Vec<Option<f64>>,
     /// Band levels after the last update [dB re 1 um].
     final_levels_db: Vec<f64>,
-    /// Centre wavelength of the fastest-growing band \[m\].
+    /// Centre wavelength of the fastest-growing band \[m\] (left out when
+    /// no band has a rate).
+    #[serde(skip_serializing_if = "Option::is_none")]
     fastest_growing_wavelength_m: Option<f64>,
     /// Its growth rate [dB per 1e5 passages].
+    #[serde(skip_serializing_if = "Option::is_none")]
     fastest_growth_rate_db_per_1e5: Option<f64>,
 }
 
@@ -53,7 +58,9 @@ struct Summary<'a> {
     tracks: Vec<TrackSummary>,
     /// The optimiser's evaluations `(k_opt [kg], objective [dB per 1e5])`.
     optimiser_history: Vec<[f64; 2]>,
-    /// The band the semi-active gain was optimised for \[m\].
+    /// The band the semi-active gain was optimised for \[m\] (left out
+    /// without a semi-active track).
+    #[serde(skip_serializing_if = "Option::is_none")]
     target_band_m: Option<f64>,
 }
 

@@ -85,6 +85,8 @@ fn the_quick_study_writes_consistent_outputs_for_both_tracks() {
     assert_eq!(tracks.len(), 2);
     for t in tracks {
         let name = t["track"].as_str().unwrap();
+        // A gain only where there is one (no null in the summary).
+        assert_eq!(t.get("gain").is_some(), name == "semi-active", "{name}");
         let removed = t["removed_mass_kg"].as_f64().unwrap();
         let summed: f64 = mass_rows
             .iter()
