@@ -16,6 +16,9 @@ use railwear_model::Plant;
 use railwear_sim::Scenario;
 use serde_json::Value;
 
+mod common;
+use common::railwear;
+
 /// A fresh, uniquely named directory, removed when the test passes.
 struct TempDir(PathBuf);
 
@@ -57,15 +60,6 @@ impl Drop for TempDir {
             let _ = fs::remove_dir_all(&self.0);
         }
     }
-}
-
-/// Runs `railwear args...` in `cwd`.
-fn railwear(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railwear"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
 }
 
 fn stdout(o: &Output) -> String {

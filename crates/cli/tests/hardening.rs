@@ -5,28 +5,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-/// A fresh directory for one test.
-fn fresh(test: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("railwear-hardening-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn railwear(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railwear"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).unwrap()
-}
+mod common;
+use common::{fresh, railwear, stderr};
 
 /// The TOML of `paper-e7` (which `params`, `simulate` and `optimise` all
 /// take) with its `[run.integrator]` table's method line replaced by `lines`.

@@ -17,6 +17,9 @@ use std::time::{Duration, Instant};
 
 use railwear_sim::output::NpyTable;
 
+mod common;
+use common::{railwear, stderr};
+
 /// A fresh, uniquely named directory, removed when the test passes.
 struct TempDir(PathBuf);
 
@@ -49,18 +52,6 @@ impl Drop for TempDir {
             let _ = fs::remove_dir_all(&self.0);
         }
     }
-}
-
-fn railwear(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railwear"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn ok(o: &Output) {

@@ -5,23 +5,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn temp(test: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("railwear-rec-{test}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&p);
-    fs::create_dir_all(&p).unwrap();
-    p
-}
-
-fn railwear(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_railwear"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::{fresh as temp, railwear};
 
 /// TRACK.md 4.4 from the command line: on `flexible-f1` (TRACK.md section
 /// 3 values, d = 0.6 m) the mid-span receptance peaks within 2 % of the
