@@ -5,7 +5,7 @@ use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
 use railwear_ode::{
     Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
     Statistics, Step, StopTimes, begin_step, check_buffer, check_initial_condition, check_ready,
-    clamp_step, eval_rhs, interpolation_end, step_size, wrms_norm,
+    clamp_step, eval_rhs, interpolation_end, is_sliver, step_size, wrms_norm,
 };
 
 use crate::NewtonOptions;
@@ -21,13 +21,6 @@ const FAC_MAX: f64 = 5.0;
 const FAIL_SHRINK: f64 = 0.25;
 /// Steps below this many ulps of `|t|` cannot advance the time reliably.
 const ROUND_OFF_ULPS: f64 = 4.0;
-/// A segment end at most this many ulps of `t` ahead (an output sample and
-/// a stop time that differ only by rounding) is reached without a step, as
-/// CVODE treats a stop time within round-off: a step that short measures
-/// nothing but round-off, and the controller would base the next step on
-/// it. The state moves by at most `|f| h`, with `h` a few hundred ulps of t
-/// (relative change below 1e-10 for the fastest track modes).
-const SLIVER_ULPS: f64 = 256.0;
 
 /// Why one step attempt failed (before any error test).
 #[derive(Debug)]
@@ -569,7 +562,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
             self.restart_now(system)?;
         }
         let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
-        if t_seg > t && t_seg - t <= SLIVER_ULPS * f64::EPSILON * t.abs() {
+        if is_sliver(t, t_seg) {
             return self.reach_without_a_step(system, t, t_seg, is_stop);
         }
         let fixed = self.options.fixed_step;
@@ -716,7 +709,7 @@ impl ImplicitEuler {
     }
 
     /// Moves from `t` onto the segment end `t_seg`, a sliver of round-off
-    /// ahead (see [`SLIVER_ULPS`]), with the state unchanged; restarts there
+    /// ahead (see [`railwear_ode::SLIVER_ULPS`]), with the state unchanged; restarts there
     /// if it is a stop time. Not counted as a step; the step the controller
     /// wants next is kept.
     fn reach_without_a_step<S: OdeSystem + ?Sized>(

@@ -75,9 +75,40 @@ pub fn clamp_step(t: f64, h: f64, t_end: f64) -> (f64, bool) {
     }
 }
 
+/// How close, in ulps of `t`, a segment end counts as already reached: an
+/// output time and a stop time that differ only by rounding (on the
+/// flexible track an output sample and a node crossing). A step that short
+/// measures nothing but round-off, and a controller would base its next
+/// step on it, so an integrator moves onto the segment end with its state
+/// unchanged instead, as CVODE treats a stop time within round-off. The
+/// state would move by at most `|f| h`, `h` a few hundred ulps of t.
+pub const SLIVER_ULPS: f64 = 256.0;
+
+/// Whether the segment end `t_end` lies ahead of `t` by no more than
+/// [`SLIVER_ULPS`] ulps of `t` (and is then reached without a step).
+#[must_use]
+#[inline]
+pub fn is_sliver(t: f64, t_end: f64) -> bool {
+    t_end > t && t_end - t <= SLIVER_ULPS * f64::EPSILON * t.abs()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn slivers_are_a_few_hundred_ulps_ahead() {
+        let t = 0.042f64;
+        let mut five = t;
+        for _ in 0..5 {
+            five = five.next_up();
+        }
+        assert!(is_sliver(t, five));
+        assert!(!is_sliver(t, t), "the segment end itself is no sliver");
+        assert!(!is_sliver(five, t), "nor one behind");
+        assert!(!is_sliver(t, t + 1e-12), "1e-12 s at 0.042 s is a step");
+        assert!(!is_sliver(0.0, 1e-300), "t = 0 has no round-off");
+    }
 
     #[test]
     fn rejects_unordered_and_non_finite() {

@@ -8,7 +8,8 @@
 
 use railwear_ode::{
     Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
-    Statistics, Step, StopTimes, check_initial_condition, clamp_step, eval_rhs, step_size,
+    Statistics, Step, StopTimes, check_initial_condition, clamp_step, eval_rhs, is_sliver,
+    step_size,
 };
 
 use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
@@ -111,12 +112,6 @@ const FIRST_SHRINK: f64 = 0.1;
 const MAX_SINGULAR: u32 = 5;
 /// Steps below this many ulps of `|t|` cannot advance the time reliably.
 const ROUND_OFF_ULPS: f64 = 4.0;
-/// A segment end at most this many ulps of `t` ahead (an output time and a
-/// stop time that differ only by rounding) is reached without a step, as
-/// CVODE treats a stop time within round-off: a step that short measures
-/// only round-off, and the controller would base the next step on it. The
-/// state moves by at most `|f| h`, `h` a few hundred ulps of t.
-const SLIVER_ULPS: f64 = 256.0;
 
 /// Tuning of the Newton iteration, the reuse of Jacobian and
 /// factorisations, and the choice of linear algebra. The defaults are
@@ -896,7 +891,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
             self.restart_now(system)?;
         }
         let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
-        if t_seg > t && t_seg - t <= SLIVER_ULPS * f64::EPSILON * t.abs() {
+        if is_sliver(t, t_seg) {
             // The state and the dense output stay; the interval they cover
             // ends at t_seg.
             if let Some(ws) = self.ws.as_mut() {
