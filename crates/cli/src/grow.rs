@@ -9,60 +9,13 @@ use std::path::Path;
 use anyhow::{Context, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use railwear_growth::{
-    GrowthLoop, GrowthOutcome, GrowthStudy, LinearGrowth, Mechanism, StudyRunner, UpdateRecord,
-    growth_rates, mechanisms, model_irregularity, optimise_gain,
+    GrowthError, GrowthStudy, LinearGrowth, StudyEvent, StudySummary, TrackRun, TrackSummary,
+    growth_rates,
 };
-use railwear_model::ModelSpec;
 use railwear_paper::figures::{Curve, Figure, Marker, save};
-use serde::Serialize;
 
 use crate::atomic::{AtomicFile, StagedDir, write_file};
 use crate::failure::Failure;
-
-/// One track's results in the summary.
-#[derive(Debug, Clone, Serialize)]
-pub struct TrackSummary {
-    /// `passive` or `semi-active`.
-    pub track: &'static str,
-    /// The acceleration-feedback gain k_opt \[kg\] (semi-active only; left
-    /// out for the passive track rather than written as null).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub gain: Option<f64>,
-    /// Total mass removed from the section \[kg\].
-    pub removed_mass_kg: f64,
-    /// Mean depth removed (uniform wear) \[m\].
-    pub uniform_depth_m: f64,
-    /// Passages simulated in total.
-    pub passages: f64,
-    /// Growth rate per band [dB per 1e5 passages] (null without roughness).
-    pub growth_rate_db_per_1e5: Vec<Option<f64>>,
-    /// Band levels after the last update [dB re 1 um].
-    pub final_levels_db: Vec<f64>,
-    /// Centre wavelength of the fastest-growing band \[m\] (left out when
-    /// no band has a rate).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fastest_growing_wavelength_m: Option<f64>,
-    /// Its growth rate [dB per 1e5 passages].
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub fastest_growth_rate_db_per_1e5: Option<f64>,
-}
-
-#[derive(Debug, Serialize)]
-struct Summary<'a> {
-    study: &'a str,
-    description: &'a str,
-    /// Band centres \[m\].
-    band_centres_m: Vec<f64>,
-    /// The wavelength-fixing mechanisms at each traffic speed.
-    mechanisms: Vec<(f64, Vec<Mechanism>)>,
-    tracks: Vec<TrackSummary>,
-    /// The optimiser's evaluations `(k_opt [kg], objective [dB per 1e5])`.
-    optimiser_history: Vec<[f64; 2]>,
-    /// The band the semi-active gain was optimised for \[m\] (left out
-    /// without a semi-active track).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    target_band_m: Option<f64>,
-}
 
 /// The streamed outputs of one run.
 struct Streams {
@@ -71,114 +24,71 @@ struct Streams {
     mass: AtomicFile,
 }
 
-fn fastest(rates: &[Option<f64>]) -> Option<usize> {
-    rates
-        .iter()
-        .enumerate()
-        .filter_map(|(i, r)| r.map(|r| (i, r)))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i)
+impl Streams {
+    /// Writes one event's rows: the band levels (`spectrum.csv`), the
+    /// removed mass (`removed_mass.csv`) and, at the start, every
+    /// `snapshot_every` updates and at the last, the profile
+    /// (`profiles.csv`).
+    fn write(&mut self, study: &GrowthStudy, event: &StudyEvent<'_>) -> std::io::Result<()> {
+        let g = &study.growth;
+        let grid = g.grid();
+        let mut write_profile =
+            |track, update: usize, passages: f64, profile: &[f64]| -> std::io::Result<()> {
+                let w = self.profiles.writer()?;
+                for (x, r) in grid.iter().zip(profile) {
+                    writeln!(w, "{track},{update},{passages},{x},{r:e}")?;
+                }
+                Ok(())
+            };
+        match *event {
+            StudyEvent::TrackStarted {
+                track,
+                profile,
+                levels,
+            } => {
+                write_profile(track, 0, 0.0, profile)?;
+                let w = self.spectrum.writer()?;
+                write!(w, "{track},0,0")?;
+                for l in levels {
+                    write!(w, ",{l:.4}")?;
+                }
+                writeln!(w)
+            }
+            StudyEvent::Updated {
+                track,
+                record: r,
+                profile,
+            } => {
+                let every = g.snapshot_every;
+                if r.update == g.updates || (every > 0 && r.update.is_multiple_of(every)) {
+                    write_profile(track, r.update, r.passages, profile)?;
+                }
+                let w = self.spectrum.writer()?;
+                write!(w, "{track},{},{}", r.update, r.passages)?;
+                for l in &r.levels {
+                    write!(w, ",{l:.4}")?;
+                }
+                writeln!(w)?;
+                writeln!(
+                    self.mass.writer()?,
+                    "{track},{},{},{:e},{:e},{:e},{:e},{},{:e}",
+                    r.update,
+                    r.passages,
+                    r.removed_mass,
+                    r.worn_mass,
+                    r.uniform_depth,
+                    r.corrugation_rms,
+                    r.contact_loss,
+                    r.run_in_residual
+                )
+            }
+            StudyEvent::Optimising { .. } => Ok(()),
+        }
+    }
 }
 
 fn load(name: &str) -> Result<GrowthStudy, Failure> {
     GrowthStudy::load(name).map_err(Failure::input)
-}
-
-/// Runs one track's study, streaming rows into `streams`.
-fn run_track(
-    study: &GrowthStudy,
-    model: &ModelSpec,
-    track: &'static str,
-    streams: &mut Streams,
-    bar: &ProgressBar,
-) -> Result<GrowthOutcome, Failure> {
-    let g = &study.growth;
-    let runner = StudyRunner::new(model, g).map_err(Failure::input)?;
-    let lp = GrowthLoop::new(g, &runner).map_err(Failure::input)?;
-    let irr = model_irregularity(model).map_err(Failure::input)?;
-    let initial = lp.initial_profile(Some(&irr)).map_err(Failure::input)?;
-    let grid = g.grid();
-    let every = g.snapshot_every;
-    let updates = g.updates;
-    let write_profile = |f: &mut AtomicFile,
-                         update: usize,
-                         passages: f64,
-                         profile: &[f64]|
-     -> std::io::Result<()> {
-        let w = f.writer()?;
-        for (x, r) in grid.iter().zip(profile) {
-            writeln!(w, "{track},{update},{passages},{x},{r:e}")?;
-        }
-        Ok(())
-    };
-    let levels0 = lp.spectrum().levels(&initial);
-    {
-        let w = streams.spectrum.writer().map_err(Failure::run)?;
-        write!(w, "{track},0,0").map_err(Failure::run)?;
-        for l in &levels0 {
-            write!(w, ",{l:.4}").map_err(Failure::run)?;
-        }
-        writeln!(w).map_err(Failure::run)?;
-    }
-    write_profile(&mut streams.profiles, 0, 0.0, &initial).map_err(Failure::run)?;
-    bar.set_message(format!("{track} track"));
-    let mut observer =
-        |r: &UpdateRecord, profile: &[f64]| -> Result<(), railwear_growth::GrowthError> {
-            let io = |e: std::io::Error| {
-                railwear_growth::GrowthError::Observer(format!("cannot write the outputs: {e}"))
-            };
-            {
-                let w = streams.spectrum.writer().map_err(io)?;
-                write!(w, "{track},{},{}", r.update, r.passages).map_err(io)?;
-                for l in &r.levels {
-                    write!(w, ",{l:.4}").map_err(io)?;
-                }
-                writeln!(w).map_err(io)?;
-            }
-            writeln!(
-                streams.mass.writer().map_err(io)?,
-                "{track},{},{},{:e},{:e},{:e},{:e},{},{:e}",
-                r.update,
-                r.passages,
-                r.removed_mass,
-                r.worn_mass,
-                r.uniform_depth,
-                r.corrugation_rms,
-                r.contact_loss,
-                r.run_in_residual
-            )
-            .map_err(io)?;
-            if r.update == updates || (every > 0 && r.update.is_multiple_of(every)) {
-                write_profile(&mut streams.profiles, r.update, r.passages, profile).map_err(io)?;
-            }
-            bar.inc(1);
-            Ok(())
-        };
-    lp.run(initial, Some(&mut observer)).map_err(|e| match e {
-        railwear_growth::GrowthError::Observer(_) => Failure::run(e),
-        other => Failure::run(other),
-    })
-}
-
-fn track_summary(
-    track: &'static str,
-    gain: Option<f64>,
-    outcome: &GrowthOutcome,
-    centres: &[f64],
-) -> TrackSummary {
-    let rates = growth_rates(outcome);
-    let best = fastest(&rates);
-    TrackSummary {
-        track,
-        gain,
-        removed_mass_kg: outcome.removed_mass,
-        uniform_depth_m: outcome.uniform_depth,
-        passages: outcome.passages.last().copied().unwrap_or(0.0),
-        fastest_growing_wavelength_m: best.map(|i| centres[i]),
-        fastest_growth_rate_db_per_1e5: best.and_then(|i| rates[i]),
-        growth_rate_db_per_1e5: rates,
-        final_levels_db: outcome.levels.last().cloned().unwrap_or_default(),
-    }
 }
 
 /// Free space asked for before a growth study starts \[bytes\]: above what
@@ -252,19 +162,14 @@ pub fn check(study: &GrowthStudy, passive_only: bool) -> Result<(), Failure> {
 }
 
 /// Runs `study` (checked by [`check`]) into the existing directory `dir`
-/// on the current rayon pool: spectra, profiles and removed mass streamed,
-/// then growth rates, summary.json and the figures.
+/// on the current rayon pool ([`GrowthStudy::run`]): spectra, profiles
+/// and removed mass streamed, then growth rates, summary.json and the
+/// figures.
 pub fn study_into(
     study: &GrowthStudy,
     dir: &Path,
     passive_only: bool,
 ) -> Result<GrowthReport, Failure> {
-    let passive = study.passive_model().map_err(Failure::input)?;
-    let semi = if passive_only {
-        None
-    } else {
-        study.semi_active.clone()
-    };
     let open = |name: &str| AtomicFile::create(&dir.join(name)).map_err(Failure::run);
     let mut streams = Streams {
         spectrum: open("spectrum.csv")?,
@@ -272,12 +177,11 @@ pub fn study_into(
         mass: open("removed_mass.csv")?,
     };
     let bands = railwear_growth::third_octave_bands(study.growth.bands[0], study.growth.bands[1]);
-    let centres: Vec<f64> = bands.iter().map(|b| b.centre).collect();
     {
         let w = streams.spectrum.writer().map_err(Failure::run)?;
         write!(w, "track,update,passages").map_err(Failure::run)?;
-        for c in &centres {
-            write!(w, ",L_{:.4}m", c).map_err(Failure::run)?;
+        for b in &bands {
+            write!(w, ",L_{:.4}m", b.centre).map_err(Failure::run)?;
         }
         writeln!(w).map_err(Failure::run)?;
         writeln!(
@@ -291,8 +195,11 @@ pub fn study_into(
         )
         .map_err(Failure::run)?;
     }
-    let tracks = if semi.is_some() { 2 } else { 1 };
-    let budget = semi.as_ref().map_or(0, |s| s.max_evaluations);
+    let tracks = if study.semi_active.is_some() && !passive_only {
+        2
+    } else {
+        1
+    };
     let bar = ProgressBar::new((tracks * study.growth.updates) as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -300,56 +207,35 @@ pub fn study_into(
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let result = (|| -> Result<_, Failure> {
-        let passive_out = run_track(study, &passive, "passive", &mut streams, &bar)?;
-        let mut list = vec![("passive", None, passive_out)];
-        let mut history = Vec::new();
-        let mut target = None;
-        if semi.is_some() {
-            let rates = growth_rates(&list[0].2);
-            let band = fastest(&rates).ok_or_else(|| {
-                Failure::run(anyhow!(
-                    "no band grows or decays on the passive track: nothing to optimise"
-                ))
-            })?;
-            target = Some(centres[band]);
-            bar.set_message(format!("MCS ({budget} probes)"));
-            let opt = optimise_gain(study, band).map_err(Failure::run)?;
-            history = opt.history.clone();
-            let model = study.semi_active_model(opt.gain).map_err(Failure::input)?;
-            let out = run_track(study, &model, "semi-active", &mut streams, &bar)?;
-            list.push(("semi-active", Some(opt.gain), out));
+    let mut observer = |event: StudyEvent<'_>| -> Result<(), GrowthError> {
+        match &event {
+            StudyEvent::TrackStarted { track, .. } => bar.set_message(format!("{track} track")),
+            StudyEvent::Updated { .. } => bar.inc(1),
+            StudyEvent::Optimising { budget, .. } => {
+                bar.set_message(format!("MCS ({budget} probes)"));
+            }
         }
-        Ok((list, history, target))
-    })();
-    bar.finish_and_clear();
-    let (list, history, target) = result?;
-    let mut speeds: Vec<f64> = study.growth.traffic.iter().map(|t| t.speed).collect();
-    speeds.dedup();
-    let mech = speeds
-        .iter()
-        .map(|v| mechanisms(&passive, *v).map(|m| (*v, m)))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(Failure::input)?;
-    let summary = Summary {
-        study: &study.name,
-        description: &study.description,
-        band_centres_m: centres.clone(),
-        mechanisms: mech,
-        tracks: list
-            .iter()
-            .map(|(t, g, o)| track_summary(t, *g, o, &centres))
-            .collect(),
-        optimiser_history: history,
-        target_band_m: target,
+        streams
+            .write(study, &event)
+            .map_err(|e| GrowthError::Observer(format!("cannot write the outputs: {e}")))
     };
+    let result = study.run(passive_only, Some(&mut observer));
+    bar.finish_and_clear();
+    let outcome = result.map_err(|e| {
+        if e.is_input() {
+            Failure::input(e)
+        } else {
+            Failure::run(e)
+        }
+    })?;
+    let summary = outcome.summary(study);
     // Growth rates per band, both tracks side by side.
     let mut csv = String::from("band_centre_m");
     for t in &summary.tracks {
         csv.push_str(&format!(",{}_db_per_1e5", t.track));
     }
     csv.push('\n');
-    for (i, c) in centres.iter().enumerate() {
+    for (i, c) in summary.band_centres_m.iter().enumerate() {
         csv.push_str(&format!("{c}"));
         for t in &summary.tracks {
             match t.growth_rate_db_per_1e5[i] {
@@ -362,27 +248,30 @@ pub fn study_into(
     write_file(&dir.join("growth_rates.csv"), csv.as_bytes()).map_err(Failure::run)?;
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Failure::run(anyhow!(e)))?;
     write_file(&dir.join("summary.json"), json.as_bytes()).map_err(Failure::run)?;
-    figures(study, &summary, &list, &centres, dir).map_err(Failure::run)?;
+    figures(study, &summary, &outcome.tracks, dir).map_err(Failure::run)?;
     streams.spectrum.commit().map_err(Failure::run)?;
     streams.profiles.commit().map_err(Failure::run)?;
     streams.mass.commit().map_err(Failure::run)?;
     Ok(GrowthReport {
         tracks: summary.tracks,
-        centres,
-        target_band_m: target,
+        centres: summary.band_centres_m,
+        target_band_m: summary.target_band_m,
     })
 }
 
 fn figures(
     study: &GrowthStudy,
-    summary: &Summary<'_>,
-    list: &[(&'static str, Option<f64>, GrowthOutcome)],
-    centres: &[f64],
+    summary: &StudySummary,
+    runs: &[TrackRun],
     out: &Path,
 ) -> anyhow::Result<()> {
+    let centres = &summary.band_centres_m;
     // Spectrum against passages: one curve per band (the five fastest
     // labelled), for each track.
-    for (track, _, o) in list {
+    for TrackRun {
+        track, outcome: o, ..
+    } in runs
+    {
         let mut x = vec![0.0];
         x.extend(&o.passages);
         let rates = growth_rates(o);

@@ -54,4 +54,20 @@ pub enum GrowthError {
     /// A caller's observer stopped the study.
     #[error("{0}")]
     Observer(String),
+    /// No band grows or decays on the passive track, so the semi-active
+    /// gain has nothing to be optimised for.
+    #[error("no band grows or decays on the passive track: nothing to optimise")]
+    NothingToOptimise,
+}
+
+impl GrowthError {
+    /// Whether the error is the input's (a parameter, a combination or
+    /// the study file), found before any passage, rather than the run's.
+    #[must_use]
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            Self::OutOfRange { .. } | Self::Invalid { .. } | Self::Model(_) | Self::File(_)
+        )
+    }
 }

@@ -24,6 +24,9 @@
 //!   plant's linearisation, for continuously supported passive tracks.
 //! - [`optimise_gain`]: the semi-active track's gain by MCS for the lowest
 //!   growth rate of a band.
+//! - [`GrowthStudy::run`]: a whole study as `railwear grow` runs it (the
+//!   passive track, the gain search, the semi-active track) and its
+//!   [`StudySummary`], shared by the command line and the Python package.
 //!
 //! The passages of an update run in parallel on rayon's current thread
 //! pool and are combined in traffic order, so results are bit-identical
@@ -47,6 +50,7 @@ mod runner;
 mod semi_active;
 mod spec;
 mod study;
+mod study_run;
 
 pub use bands::{Band, FLOOR_LEVEL, LevelSpectrum, REFERENCE_ROUGHNESS, level, third_octave_bands};
 pub use bessel::bessel_j1;
@@ -61,3 +65,7 @@ pub use runner::{LumpedRunner, Passage, PassageRecord, PassageRunner, ProfileGri
 pub use semi_active::{GainOptimum, optimise_gain, probe_growth_rate};
 pub use spec::{GrowthSpec, InitialProfile, PassageIntegrator, TrafficEntry, WearSpec};
 pub use study::{GrowthStudy, Mechanism, STUDIES, SemiActiveSpec, mechanisms, model_irregularity};
+pub use study_run::{
+    StudyEvent, StudyObserver, StudyOutcome, StudySummary, TrackKind, TrackRun, TrackSummary,
+    fastest_band,
+};
