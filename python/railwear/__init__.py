@@ -3,8 +3,10 @@
 Scenarios (``scenario``), simulation runs equal bit for bit to what
 ``railwear simulate`` writes (``simulate``), the plant stepped from Python
 with the device's current demand as an input (``Plant``, ``Run``), and the
-E7 optimisation of the semi-active track (``optimise``), and studies over
-seeds and parameters run here or on a Dask cluster (``sweep``).
+E7 optimisation of the semi-active track (``optimise``), studies over
+seeds and parameters run here or on a Dask cluster (``sweep``), the
+flexible track's receptance (``receptance``) and corrugation growth over
+many wheel passages (``grow``, ``growth_study``).
 
 Everything is SI: time [s], position along the track xi [m], forces [N],
 the abrasion rate w = -T eps [N], the wear number W [J/m], currents [A].
@@ -22,7 +24,10 @@ from railwear._railwear import (
     Scenario,
     Simulation,
     __version__,
+    grow,
+    growth_study,
     optimise,
+    receptance,
     scenario,
     scenarios,
     simulate,
@@ -38,7 +43,10 @@ __all__ = [
     "Scenario",
     "Simulation",
     "__version__",
+    "grow",
+    "growth_study",
     "optimise",
+    "receptance",
     "scenario",
     "scenarios",
     "simulate",

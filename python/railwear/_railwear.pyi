@@ -1,8 +1,8 @@
 """Type stubs of the extension module (see railwear/__init__.py)."""
 
 import os
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -82,6 +82,31 @@ def optimise(
     evaluations: int | None = None,
 ) -> dict[str, Any]:
     """Experiment E7 as ``railwear optimise`` runs it; returns what ``optimum.json`` holds."""
+
+def receptance(
+    scenario: Scenario | str | os.PathLike[str] | dict[str, Any],
+    at: str | float | Sequence[str | float] | None = None,
+    f_min: float = 20.0,
+    f_max: float = 3000.0,
+    step: float = 2.0,
+    damping: Literal["hysteretic", "viscous"] = "hysteretic",
+) -> list[dict[str, Any]]:
+    """The flexible track's point receptance alpha(f) = w / F [m/N] as ``railwear receptance``
+    computes it: per point ``point``, ``position`` [m], ``frequency`` [Hz] and complex ``alpha``
+    [m/N]. Points: "midspan", "sleeper" or distances along the track [m] (default both)."""
+
+def grow(
+    study: str | os.PathLike[str],
+    passive_only: bool = False,
+    threads: int | None = None,
+) -> dict[str, Any]:
+    """Corrugation growth over many passages as ``railwear grow`` runs it: ``summary`` (what
+    ``summary.json`` holds), ``x`` [m] and per track (passive, semi-active) ``passages``,
+    ``levels`` [dB re 1 um] (initial row first), ``removed_mass`` [kg], ``corrugation_rms`` [m]
+    per update and the final ``profile`` [m]."""
+
+def growth_study(study: str | os.PathLike[str]) -> str:
+    """A growth study's full TOML text (a shipped name, TOML text or a path)."""
 
 class Plant:
     """The wheelset/track plant of MODEL.md built from a scenario's model."""

@@ -44,3 +44,11 @@ def test_modal_formulation_agrees_with_full_fe() -> None:
 def test_bad_cutoff_is_refused_by_name() -> None:
     with pytest.raises(railwear.InputError, match="formulation.cutoff"):
         railwear.simulate(shortened({"kind": "modal", "cutoff": 10.0}), integrator="dopri5")
+
+
+@pytest.mark.parametrize("cls", [railwear.Plant, railwear.Run])
+def test_stepping_refuses_a_flexible_track(cls) -> None:
+    # Stepping wraps the lumped plant; it must not drop the flexible track
+    # silently (it built the 8-state lumped plant for flexible-f2 before).
+    with pytest.raises(railwear.InputError, match="flexible track"):
+        cls("flexible-f2")

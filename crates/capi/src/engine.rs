@@ -142,8 +142,20 @@ impl PlantHandle {
     /// `railwear simulate` does.
     ///
     /// # Errors
-    /// [`CapiError::Model`] or [`CapiError::Scenario`] naming the parameter.
+    /// [`CapiError::Model`] or [`CapiError::Scenario`] naming the parameter;
+    /// [`CapiError::Scenario`] (key `model.track.flexible`) for a scenario
+    /// with a flexible track, which the C ABI does not step yet (building
+    /// the lumped plant would drop it silently).
     pub fn new(scenario: &Scenario) -> Result<Self, CapiError> {
+        if scenario.model.track.flexible.is_some() {
+            return Err(CapiError::Scenario(railwear_sim::SimError::Setting {
+                key: "model.track.flexible",
+                message: format!(
+                    "scenario `{}` has a flexible track: the C ABI and the FMU step the lumped plant only; run it with `railwear simulate`",
+                    scenario.name
+                ),
+            }));
+        }
         let plant = Plant::new(&scenario.model)?;
         scenario.validate_run()?;
         Ok(Self {

@@ -170,3 +170,15 @@ fn restoring_a_snapshot_returns_to_its_time_and_state() {
     assert_eq!(run.outputs(), &outputs[..]);
     run.advance_to(0.02).unwrap();
 }
+
+#[test]
+fn a_flexible_track_scenario_is_refused_not_stepped_as_lumped() {
+    // The C ABI steps the lumped plant; a flexible-track scenario would
+    // otherwise run its lumped segments and ignore [model.track.flexible].
+    let scenario = Scenario::load("flexible-f2").unwrap();
+    let e = PlantHandle::new(&scenario).unwrap_err().to_string();
+    assert!(
+        e.contains("model.track.flexible") && e.contains("flexible track"),
+        "{e}"
+    );
+}

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use railwear_model::flexible::{
-    DampingModel, FlexibleTrack, Receptance, ReceptancePoint, frequency_grid, receptance,
+    DampingModel, Receptance, ReceptancePoint, frequency_grid, receptance,
 };
 use railwear_paper::figures::{Bode, Curve, save_bode};
 
@@ -58,31 +58,22 @@ fn parse_point(s: &str) -> Result<ReceptancePoint, Failure> {
 /// `DIR/receptance.{png,svg}`.
 pub fn run(r: &Request<'_>) -> Result<(), Failure> {
     let scenario = crate::load_scenario(r.scenario)?;
-    let Some(spec) = &scenario.model.track.flexible else {
-        return Err(Failure::input(anyhow!(
-            "scenario {} has no flexible track: add a [model.track.flexible] table (see `railwear params --scenario flexible-f1`)",
-            r.scenario
-        )));
-    };
-    let params = spec.validate("track.flexible").map_err(|e| {
-        Failure::input(anyhow::Error::new(e).context(format!("[model] of {}", r.scenario)))
-    })?;
-    let track = FlexibleTrack::new(&params).map_err(Failure::input)?;
-    let mut points = Vec::new();
-    for s in r.at {
-        let p = parse_point(s)?;
-        let x = p.position(&track);
-        if track.element_at(x).is_none() {
-            return Err(Failure::input(anyhow!(
-                "--at {x} m is off the rail: expected a distance in [0, {}] m",
-                track.length()
-            )));
-        }
-        points.push(p);
-    }
+    let mut points =
+        r.at.iter()
+            .map(|s| parse_point(s))
+            .collect::<Result<Vec<_>, _>>()?;
     if points.is_empty() {
         points.push(ReceptancePoint::Midspan);
     }
+    let track = railwear_sim::receptance_track(&scenario, &points).map_err(|e| match e {
+        railwear_sim::SimError::Setting { key: "at", message } => {
+            Failure::input(anyhow!("--at {message}"))
+        }
+        railwear_sim::SimError::Setting { message, .. } => Failure::input(anyhow!(message)),
+        other => {
+            Failure::input(anyhow::Error::new(other).context(format!("[model] of {}", r.scenario)))
+        }
+    })?;
     let frequencies = frequency_grid(r.from, r.to, r.step)
         .map_err(|e| Failure::input(anyhow!("--{}", e.to_string().trim_start_matches('`'))))?;
     let staged = StagedDir::begin(

@@ -4,7 +4,9 @@
 //! scenarios, simulation runs that give exactly what `railwear simulate`
 //! writes, the plant stepped from Python with the device's current demand
 //! as an input, the E7 optimisation of `railwear optimise`, and the cases
-//! of a study (`railwear sweep`) for any executor, such as a Dask cluster.
+//! of a study (`railwear sweep`) for any executor, such as a Dask cluster,
+//! the flexible track's receptance (`railwear receptance`) and corrugation
+//! growth over many passages (`railwear grow`).
 //!
 //! It is a thin layer over the public API of `railwear-sim` (scenarios,
 //! [`run_plant`](railwear_sim::run_plant), [`optimise_gain`](railwear_sim::optimise_gain)),
@@ -15,6 +17,7 @@
 
 mod convert;
 mod errors;
+mod flexible;
 mod scenario;
 mod simulate;
 mod stepping;
@@ -34,6 +37,9 @@ fn _railwear(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario::scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::optimise, m)?)?;
+    m.add_function(wrap_pyfunction!(flexible::receptance, m)?)?;
+    m.add_function(wrap_pyfunction!(flexible::grow, m)?)?;
+    m.add_function(wrap_pyfunction!(flexible::growth_study, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_cases, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_case, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_table, m)?)?;

@@ -54,6 +54,16 @@ impl PyPlant {
         let loaded = load(scenario)?;
         let source = crate::scenario::source(scenario, &loaded);
         let scenario = loaded;
+        if scenario.model.track.flexible.is_some() {
+            // The stepping API wraps the lumped plant; building it here
+            // would silently drop the scenario's flexible track.
+            return Err(errors::input(
+                py,
+                format!(
+                    "{source} has a flexible track ([model.track.flexible]): railwear.Plant and railwear.Run step the lumped plant only; run it whole with railwear.simulate"
+                ),
+            ));
+        }
         let plant = Plant::new(&scenario.model)
             .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?;
         Ok(Self { plant, scenario })

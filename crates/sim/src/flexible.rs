@@ -15,7 +15,7 @@ use std::time::Instant;
 use railwear_methods::{LinearSolver, Method};
 use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrack, FormulationSpec, MAX_DENSE_JACOBIAN_STATES, MassModel,
-    WheelPlacement,
+    ReceptancePoint, WheelPlacement,
 };
 use railwear_model::{ModelError, Plant};
 use railwear_ode::{OdeSystem, solve};
@@ -116,6 +116,45 @@ pub fn placement_for_run(track: &FlexibleTrack, distance: f64) -> Result<WheelPl
         start: x,
         reference: x,
     })
+}
+
+/// The flexible track of `scenario`'s model, checked for a receptance at
+/// `points` (each must lie on the rail), as `railwear receptance` and the
+/// Python package's `receptance` build it; compute the curves with
+/// [`receptance`](railwear_model::flexible::receptance).
+///
+/// # Errors
+/// [`SimError::Setting`] (key `model.track.flexible`) when the model has
+/// no flexible track; the flexible track's parameter errors (keys under
+/// `track.flexible`); [`SimError::Setting`] (key `at`) for a point off the
+/// rail.
+pub fn receptance_track(
+    scenario: &Scenario,
+    points: &[ReceptancePoint],
+) -> Result<FlexibleTrack, SimError> {
+    let Some(spec) = &scenario.model.track.flexible else {
+        return Err(SimError::Setting {
+            key: "model.track.flexible",
+            message: format!(
+                "scenario `{}` has no flexible track: add a [model.track.flexible] table (see `railwear params --scenario flexible-f1`)",
+                scenario.name
+            ),
+        });
+    };
+    let track = FlexibleTrack::new(&spec.validate("track.flexible")?)?;
+    for p in points {
+        let x = p.position(&track);
+        if track.element_at(x).is_none() {
+            return Err(SimError::Setting {
+                key: "at",
+                message: format!(
+                    "{x} m is off the rail: expected a distance in [0, {}] m",
+                    track.length()
+                ),
+            });
+        }
+    }
+    Ok(track)
 }
 
 impl ScenarioPlant {

@@ -24,8 +24,8 @@ mod scenario;
 
 pub use error::SimError;
 pub use flexible::{
-    DeviceForce, END_MARGIN_BAYS, FlexibleSummary, ScenarioPlant, placement_for_run, run_built,
-    run_flexible, wheel_start,
+    DeviceForce, END_MARGIN_BAYS, FlexibleSummary, ScenarioPlant, placement_for_run,
+    receptance_track, run_built, run_flexible, wheel_start,
 };
 pub use optimise::{
     Case, GainEvaluation, GainFailure, LONG_WAVES, OptimiseOutput, SHORT_WAVES_SPLIT, optimise_gain,
