@@ -7,6 +7,7 @@
 #   make fmu-test    check railwear.fmu with FMPy (fmpy validate, co-simulation)
 #   make venv        .venv/ with requirements-dev.txt (maturin, pytest, numpy, fmpy)
 #   make pytest      build the Python package into .venv/ and run python/tests
+#   make slurm-check run examples/slurm/ under a one-node Slurm started here (root)
 
 SHELL := /bin/bash
 CARGO ?= cargo
@@ -27,7 +28,7 @@ DEBUG := target/debug
 CAPI_LIB := $(DEBUG)/deps/librailwear_capi.so
 PYTHON_EXTENSION := $(DEBUG)/deps/lib_railwear.so
 
-.PHONY: deps test build-tests reproduce bench lint venv fmu fmu-test pytest python-install wheel
+.PHONY: deps test build-tests reproduce bench lint venv fmu fmu-test pytest python-install wheel slurm-check
 
 deps:
 	@./scripts/install-deps.sh $(DEB_PACKAGES)
@@ -98,3 +99,14 @@ pytest: python-install
 # The release wheel of the Python package, into target/wheels/.
 wheel: venv
 	CARGO_TARGET_DIR="$(CURDIR)/target" $(VENV)/bin/maturin build --release
+
+# examples/slurm/ under a real Slurm: scripts/slurm-local.sh installs
+# slurm-wlm and munge if missing, starts a one-node cluster under
+# /tmp/railwear-slurm, runs studies/sweep-test.toml as a 3-task job array and
+# its merge (then again with one task cancelled mid-run and resubmitted), and
+# compares each merged table with a local `railwear sweep` byte for byte. As
+# root; not part of `make test`. RAILWEAR=path/to/railwear picks the binary
+# (default: railwear on PATH, else target/release/railwear, which it does not
+# build).
+slurm-check:
+	./scripts/slurm-local.sh
