@@ -315,6 +315,17 @@ struct SimulateArgs {
     /// dense Jacobian only: one full band). Only with `--integrator cvode`.
     #[arg(long, value_name = "dense|band|klu|gmres", value_parser = parse_linear_solver)]
     linear_solver: Option<railwear_methods::LinearSolver>,
+    /// CVODE's largest BDF order, 1-5 [default: the scenario's
+    /// run.integrator.max_order, else 5]; 2 keeps BDF A-stable on the
+    /// flexible track's lightly damped high-frequency modes. Only with
+    /// `--integrator cvode`.
+    #[arg(long, value_name = "1-5")]
+    max_order: Option<u32>,
+    /// CVODE's BDF stability limit detection (CVodeSetStabLimDet) [default:
+    /// the scenario's run.integrator.stability_limit_detection, else off].
+    /// Only with `--integrator cvode`.
+    #[arg(long)]
+    stability_limit_detection: bool,
     /// Relative tolerance of the adaptive methods [-].
     #[arg(long, value_name = "R", allow_hyphen_values = true, value_parser = number_value)]
     rtol: Option<f64>,

@@ -49,6 +49,8 @@ fn prepare(a: &SimulateArgs) -> Result<(Scenario, ScenarioPlant), Failure> {
     scenario.run.apply(&railwear_sim::RunOverrides {
         method: a.integrator,
         linear_solver: a.linear_solver,
+        max_order: a.max_order,
+        stability_limit_detection: a.stability_limit_detection.then_some(true),
         rtol,
         atol,
         step: dt,

@@ -37,6 +37,14 @@ fn options_a_method_does_not_use_are_refused_by_every_command() {
             "method = \"rk4\"\nstep = 1e-3",
             "run.integrator.step", // longer than the output interval
         ),
+        (
+            "method = \"radau5\"\nmax_order = 2",
+            "run.integrator.max_order",
+        ),
+        (
+            "method = \"cvode\"\nmax_order = 7",
+            "run.integrator.max_order",
+        ),
     ] {
         if lines.contains("cvode") && !cfg!(feature = "cvode") {
             continue; // `simulate` says "not available" first

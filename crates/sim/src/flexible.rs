@@ -304,7 +304,7 @@ pub fn run_flexible(
     let mut integrator = run
         .integrator
         .method
-        .build_with::<FlexiblePlant>(options, run.integrator.linear_solver);
+        .build_bdf::<FlexiblePlant>(options, run.integrator.bdf());
     // A node crossing at the last sample is no stop: the run ends there
     // (CVODE refuses to be asked for the time it has just stopped at).
     let stops: Vec<f64> = plant

@@ -256,7 +256,7 @@ pub fn run_plant(
     let mut integrator = run
         .integrator
         .method
-        .build_with::<Plant>(options, run.integrator.linear_solver);
+        .build_bdf::<Plant>(options, run.integrator.bdf());
     integrator.set_stop_times(&plant.stop_times(0.0, t_end))?;
     let y0 = plant.equilibrium(0.0)?;
     // The integrator starts on the first chunk's plant, the right-hand side

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use railwear_methods::{LinearSolver, Method};
+use railwear_methods::{BdfSettings, LinearSolver, MAX_BDF_ORDER, Method};
 use railwear_model::{ControllerSpec, DeviceSpec, IrregularitySpec, ModelSpec, presets};
 use railwear_ode::{AbsTol, Options};
 use serde::{Deserialize, Serialize};
@@ -43,6 +43,16 @@ pub struct IntegratorSpec {
     /// `dense`); only `cvode` uses it.
     #[serde(default, skip_serializing_if = "is_dense")]
     pub linear_solver: LinearSolver,
+    /// CVODE's largest BDF order, 1 to 5 (default 5); only `cvode` uses it.
+    /// Orders 3 to 5 are not A-stable: on the flexible track's lightly
+    /// damped high-frequency modes a cap of 2 lets CVODE take the steps
+    /// accuracy asks for (`docs/benchmarks.md`, flexible track).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_order: Option<u32>,
+    /// CVODE's BDF stability limit detection (`CVodeSetStabLimDet`;
+    /// default off); only `cvode` uses it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub stability_limit_detection: bool,
 }
 
 /// Whether `l` is the default linear solver (left out of written scenarios).
@@ -60,6 +70,8 @@ impl IntegratorSpec {
             atol: None,
             step: None,
             linear_solver: LinearSolver::Dense,
+            max_order: None,
+            stability_limit_detection: false,
         }
     }
 
@@ -72,6 +84,19 @@ impl IntegratorSpec {
             atol: None,
             step: Some(h),
             linear_solver: LinearSolver::Dense,
+            max_order: None,
+            stability_limit_detection: false,
+        }
+    }
+
+    /// CVODE's settings beyond the options: linear solver, order cap,
+    /// stability limit detection.
+    #[must_use]
+    pub fn bdf(&self) -> BdfSettings {
+        BdfSettings {
+            linear_solver: self.linear_solver,
+            max_order: self.max_order,
+            stability_limit_detection: self.stability_limit_detection,
         }
     }
 
@@ -116,6 +141,10 @@ pub struct RunOverrides {
     pub method: Option<Method>,
     /// CVODE's linear solver.
     pub linear_solver: Option<LinearSolver>,
+    /// CVODE's largest BDF order (1 to 5).
+    pub max_order: Option<u32>,
+    /// CVODE's stability limit detection.
+    pub stability_limit_detection: Option<bool>,
     /// Relative tolerance \[-\].
     pub rtol: Option<f64>,
     /// Absolute tolerance, one value for every state \[state units\].
@@ -137,6 +166,12 @@ impl RunSpec {
         }
         if let Some(l) = o.linear_solver {
             i.linear_solver = l;
+        }
+        if o.max_order.is_some() {
+            i.max_order = o.max_order;
+        }
+        if let Some(on) = o.stability_limit_detection {
+            i.stability_limit_detection = on;
         }
         if let Some(r) = o.rtol {
             i.rtol = r;
@@ -781,6 +816,28 @@ impl Scenario {
                     "the linear solver `{}` applies to integrator `cvode` only, not `{method}`",
                     r.integrator.linear_solver
                 ),
+            });
+        }
+        if let Some(q) = r.integrator.max_order
+            && !(1..=MAX_BDF_ORDER).contains(&q)
+        {
+            return Err(SimError::Run {
+                key: "run.integrator.max_order",
+                value: f64::from(q),
+                valid: "a BDF order from 1 to 5",
+            });
+        }
+        if method != Method::Cvode
+            && (r.integrator.max_order.is_some() || r.integrator.stability_limit_detection)
+        {
+            let key = if r.integrator.max_order.is_some() {
+                "run.integrator.max_order"
+            } else {
+                "run.integrator.stability_limit_detection"
+            };
+            return Err(SimError::Setting {
+                key,
+                message: format!("applies to integrator `cvode` only, not `{method}`"),
             });
         }
         let [a, b] = r.window;

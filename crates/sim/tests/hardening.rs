@@ -113,7 +113,20 @@ fn options_a_method_does_not_use_are_refused_by_the_scenario_check() {
     dopri_klu.linear_solver = LinearSolver::Klu;
     let mut rk4_no_step = railwear_sim::IntegratorSpec::adaptive(Method::Rk4, 1e-6);
     rk4_no_step.step = None;
+    let mut radau_order = railwear_sim::IntegratorSpec::adaptive(Method::Radau5, 1e-6);
+    radau_order.max_order = Some(2);
+    let mut dopri_stald = railwear_sim::IntegratorSpec::adaptive(Method::Dopri5, 1e-6);
+    dopri_stald.stability_limit_detection = true;
+    // BDF orders are 1 to 5 (CVODE's range).
+    let mut cvode_order_0 = railwear_sim::IntegratorSpec::adaptive(Method::Cvode, 1e-6);
+    cvode_order_0.max_order = Some(0);
+    let mut cvode_order_6 = railwear_sim::IntegratorSpec::adaptive(Method::Cvode, 1e-6);
+    cvode_order_6.max_order = Some(6);
     for (spec, key) in [
+        (radau_order, "run.integrator.max_order"),
+        (dopri_stald, "run.integrator.stability_limit_detection"),
+        (cvode_order_0, "run.integrator.max_order"),
+        (cvode_order_6, "run.integrator.max_order"),
         (cvode_step, "run.integrator.step"),
         (rk4_atol, "run.integrator.atol"),
         (dopri_klu, "run.integrator.linear_solver"),

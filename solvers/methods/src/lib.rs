@@ -208,18 +208,58 @@ impl Method {
         options: Options,
         linear_solver: LinearSolver,
     ) -> Box<dyn Integrator<S>> {
+        self.build_bdf(
+            options,
+            BdfSettings {
+                linear_solver,
+                ..BdfSettings::default()
+            },
+        )
+    }
+
+    /// As [`build`](Self::build), with CVODE's settings `bdf` (linear
+    /// solver, order cap, stability limit detection), which the other
+    /// methods ignore.
+    #[must_use]
+    pub fn build_bdf<S: OdeSystem + ?Sized>(
+        self,
+        options: Options,
+        bdf: BdfSettings,
+    ) -> Box<dyn Integrator<S>> {
         match self {
             #[cfg(feature = "cvode")]
             Self::Cvode => Box::new(railwear_cvode::Cvode::with_settings(
                 options,
-                railwear_cvode::CvodeSettings::default().with_linear_solver(linear_solver.cvode()),
+                railwear_cvode::CvodeSettings::default()
+                    .with_linear_solver(bdf.linear_solver.cvode())
+                    .with_max_order(bdf.max_order.unwrap_or(MAX_BDF_ORDER))
+                    .with_stability_limit_detection(bdf.stability_limit_detection),
             )),
             _ => {
-                let _ = linear_solver;
+                let _ = bdf;
                 self.build(options)
             }
         }
     }
+}
+
+/// The largest BDF order CVODE implements.
+pub const MAX_BDF_ORDER: u32 = 5;
+
+/// CVODE's settings beyond the shared [`Options`], available in every
+/// build (the other methods have no use for them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BdfSettings {
+    /// The Newton iteration's linear solver (default dense).
+    pub linear_solver: LinearSolver,
+    /// The largest BDF order, 1 to [`MAX_BDF_ORDER`] (`None`: 5). Orders 3
+    /// to 5 are not A-stable: lightly damped high-frequency modes (the
+    /// flexible track's) hold a high-order step far below what accuracy
+    /// needs; a cap of 2 keeps BDF A-stable.
+    pub max_order: Option<u32>,
+    /// CVODE's BDF stability limit detection (`CVodeSetStabLimDet`): lowers
+    /// the order when it detects that instability.
+    pub stability_limit_detection: bool,
 }
 
 impl fmt::Display for Method {
@@ -331,5 +371,57 @@ mod tests {
             let error = (cvode.state()[0] - exact[0]).abs();
             assert!(error < 1e-4, "{l}: {error}");
         }
+    }
+
+    /// The BDF order cap reaches CVODE through `build_bdf`, and does what
+    /// the flexible track's benchmark found (`benches/groups/flexible_e4.rs`:
+    /// 12 159 steps at the default orders against 594 capped at 2 on the
+    /// first 10 ms): a lightly damped fast mode (50 kHz, zeta 0.01;
+    /// eigenvalues at 89.4°, outside BDF3-5's stability sectors), not
+    /// excited (the run starts on the particular solution of a slow 50 Hz
+    /// forcing), holds the default orders' step near its instability lobe,
+    /// while orders capped at 2 (A-stable) take the steps the slow
+    /// solution needs. Measured at rtol 1e-4 over 20 ms: 10 056 steps
+    /// against 307 (33x); asserted > 10x. Both within 1e-2 of the closed
+    /// form (unit amplitude).
+    #[cfg(feature = "cvode")]
+    #[test]
+    fn a_bdf_order_cap_of_two_frees_cvode_from_a_lightly_damped_fast_mode() {
+        use railwear_validation::ForcedOscillator;
+        let omega = 2.0 * std::f64::consts::PI * 50e3;
+        let mut system = ForcedOscillator {
+            omega,
+            zeta: 0.01,
+            force: omega * omega,
+            forcing_omega: 2.0 * std::f64::consts::PI * 50.0,
+            y0: [0.0, 0.0],
+        };
+        // Start on the particular solution (the fast mode not excited, as
+        // the track's element modes are barely excited by the wheel).
+        let (w, wf) = (omega, system.forcing_omega);
+        let (detune, damp) = (w * w - wf * wf, 2.0 * system.zeta * w * wf);
+        let det = detune * detune + damp * damp;
+        system.y0 = [system.force * detune / det, system.force * damp / det * wf];
+        let t_end = 0.02;
+        let exact = system.exact(t_end);
+        let steps = |max_order: Option<u32>| {
+            let options = Options::default().with_tolerances(1e-4, 1e-6);
+            let bdf = BdfSettings {
+                max_order,
+                ..BdfSettings::default()
+            };
+            let mut cvode = Method::Cvode.build_bdf::<ForcedOscillator>(options, bdf);
+            cvode.init(&system, 0.0, &system.y0).unwrap();
+            cvode.advance_to(&system, t_end).unwrap();
+            let error = (cvode.state()[0] - exact[0]).abs();
+            assert!(error < 1e-2, "max order {max_order:?}: error {error}");
+            cvode.statistics().steps
+        };
+        let (default, capped) = (steps(None), steps(Some(2)));
+        eprintln!("default orders {default} steps, capped at 2 {capped} steps");
+        assert!(
+            default > 10 * capped,
+            "default orders {default} steps, capped at 2 {capped} steps"
+        );
     }
 }
