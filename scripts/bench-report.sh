@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Regenerates every number, table and plot of docs/benchmarks.md (issue 6):
 #
-#   scripts/bench-report.sh            # everything, about 5 minutes
+#   scripts/bench-report.sh            # everything, about 25 minutes
 #
 # 1. the machine and its load            -> docs/bench/machine.txt
 # 2. one rhs / Jacobian evaluation        -> docs/bench/rhs.txt
 #    (cargo bench -p railwear-model --bench rhs)
 # 3. the paper_e4 group (criterion)       -> docs/bench/paper_e4.md, .csv, .log
 #    (cargo bench --bench solvers -- paper_e4)
+# 3b. the flexible track's groups        -> docs/bench/flexible_e4.md, flexible_scaling.md, .log
+#    (cargo bench --bench solvers -- flexible_e4 / flexible_scaling; about 20 minutes)
 # 4. the work-precision sweep, E3 and E4  -> docs/work_precision.csv, docs/work_precision_e{3,4}.png
 # 5. the speed sweep, 0.5 to 30 m/s       -> docs/speed_sweep.csv, docs/speed_sweep.png
 # 6. `railwear reproduce`, 3 runs         -> docs/bench/reproduce.md (hyperfine, else `time`)
@@ -49,6 +51,14 @@ $CARGO bench --bench solvers -- paper_e4 2>&1 | tee "$OUT/paper_e4.log" |
     grep -E '^paper_e4|time:|Headline|Note on' || true
 cp "$TARGET_DIR/criterion/paper_e4/summary.md" "$OUT/paper_e4.md"
 cp "$TARGET_DIR/criterion/paper_e4/summary.csv" "$OUT/paper_e4.csv"
+
+echo "== flexible_e4 and flexible_scaling (benches/groups/flexible_e4.rs)"
+$CARGO bench --bench solvers -- flexible_e4 2>&1 | tee "$OUT/flexible_e4.log" |
+    grep -E '^flexible_e4|time:|Headline|Note on' || true
+cp "$TARGET_DIR/criterion/flexible_e4/summary.md" "$OUT/flexible_e4.md"
+$CARGO bench --bench solvers -- flexible_scaling 2>&1 | tee "$OUT/flexible_scaling.log" |
+    grep -E '^flexible_scaling|time:|slope' || true
+cp "$TARGET_DIR/criterion/flexible_scaling/summary.md" "$OUT/flexible_scaling.md"
 
 echo "== work precision (benches/work_precision.rs)"
 $CARGO bench --bench work_precision 2>&1 | tee "$OUT/work_precision.log" | grep -E 'reference|not integration|wrote'

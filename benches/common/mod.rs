@@ -16,7 +16,7 @@ pub mod plot;
 
 use std::time::Instant;
 
-use railwear_methods::Method;
+use railwear_methods::{BdfSettings, LinearSolver, Method};
 use railwear_model::Plant;
 use railwear_model::measures::{Spectrum, WindowAccumulator};
 use railwear_sim::{IntegratorSpec, SHORT_WAVES, Scenario, run_scenario};
@@ -28,6 +28,9 @@ pub enum Solver {
     Own(Method),
     /// diffsol's BDF on the same right-hand side and Jacobian ([`peer`]).
     DiffsolBdf,
+    /// CVODE with settings beyond its dense default: a sparse or band
+    /// linear solver, an order cap (the flexible track's benches).
+    Bdf(BdfSettings),
 }
 
 impl Solver {
@@ -50,6 +53,12 @@ impl Solver {
             Self::Own(Method::Radau5) => "radau5",
             Self::Own(Method::Cvode) => "cvode",
             Self::DiffsolBdf => "diffsol_bdf",
+            Self::Bdf(b) => match b.linear_solver {
+                LinearSolver::Dense => "cvode_dense",
+                LinearSolver::Band => "cvode_band",
+                LinearSolver::Klu => "cvode_klu",
+                LinearSolver::Gmres => "cvode_gmres",
+            },
         }
     }
 
@@ -206,6 +215,23 @@ pub fn spec(method: Method, setting: Setting) -> IntegratorSpec {
     }
 }
 
+/// The integrator spec of an own solver (CVODE with its settings for
+/// [`Solver::Bdf`]) at `setting`; `None`'s spec for the peer is Dormand-Prince's
+/// (unused: the peer runs outside the scenario's integrator).
+pub fn solver_spec(solver: Solver, setting: Setting) -> IntegratorSpec {
+    match solver {
+        Solver::Own(method) => spec(method, setting),
+        Solver::Bdf(b) => {
+            let mut i = spec(Method::Cvode, setting);
+            i.linear_solver = b.linear_solver;
+            i.max_order = b.max_order;
+            i.stability_limit_detection = b.stability_limit_detection;
+            i
+        }
+        Solver::DiffsolBdf => spec(Method::Dopri5, setting),
+    }
+}
+
 /// One full run of `scenario` by `solver` at `setting`: for the own
 /// methods [`run_scenario`] (plant assembly, the tabulated irregularity,
 /// output sampling every `output_spacing`, the window statistics and
@@ -215,9 +241,9 @@ pub fn spec(method: Method, setting: Setting) -> IntegratorSpec {
 /// A failed or diverged run, as text.
 pub fn run(scenario: &Scenario, solver: Solver, setting: Setting) -> Result<Outcome, String> {
     match solver {
-        Solver::Own(method) => {
+        Solver::Own(_) | Solver::Bdf(_) => {
             let mut s = scenario.clone();
-            s.run.integrator = spec(method, setting);
+            s.run.integrator = solver_spec(solver, setting);
             let (out, seconds) = timed(|| run_scenario(&s, None));
             let out = out.map_err(|e| e.to_string())?;
             let st = out.summary.statistics;
@@ -249,7 +275,7 @@ pub fn rel(x: f64, reference: f64) -> f64 {
 
 /// The reference of a scenario: Dormand-Prince at rtol 1e-12, cross-checked
 /// against CVODE at [`CVODE_CHECK_RTOL`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Reference {
     /// Window max of |w| [N] (Dormand-Prince, rtol 1e-12).
     pub max: f64,
@@ -257,8 +283,12 @@ pub struct Reference {
     pub mean: f64,
     /// The reference run itself.
     pub outcome: Outcome,
-    /// CVODE's run at [`CVODE_CHECK_RTOL`].
+    /// CVODE's run at [`CVODE_CHECK_RTOL`] (or the given cross-check).
     pub cvode: Option<Outcome>,
+    /// The reference's method and tolerance, in words.
+    pub label: String,
+    /// The cross-check's method and tolerance, in words.
+    pub check_label: String,
 }
 
 /// Tolerance of the reference run.
@@ -295,6 +325,28 @@ impl Reference {
             mean: outcome.mean,
             outcome,
             cvode,
+            label: format!("Dormand-Prince at rtol {REFERENCE_RTOL:.0e}"),
+            check_label: format!("CVODE at rtol {CVODE_CHECK_RTOL:.0e}"),
+        }
+    }
+
+    /// The reference of `scenario` by `solver` at `setting`, cross-checked
+    /// by `check` (for plants where Dormand-Prince at 1e-12 is out of
+    /// reach, such as the flexible track's full FE plant).
+    pub fn by(
+        scenario: &Scenario,
+        (solver, setting): (Solver, Setting),
+        (check, check_setting): (Solver, Setting),
+    ) -> Self {
+        let outcome = run(scenario, solver, setting)
+            .unwrap_or_else(|e| panic!("the reference run of {} fails: {e}", scenario.name));
+        Self {
+            max: outcome.max,
+            mean: outcome.mean,
+            outcome,
+            cvode: run(scenario, check, check_setting).ok(),
+            label: format!("{} at {}", solver.id(), setting.describe()),
+            check_label: format!("{} at {}", check.id(), check_setting.describe()),
         }
     }
 
@@ -309,15 +361,19 @@ impl Reference {
             Some(c) => {
                 let (emax, emean) = self.errors(c);
                 format!(
-                    "CVODE at rtol {CVODE_CHECK_RTOL:.0e} agrees to {emax:.1e} (max) and \
-                     {emean:.1e} (mean)"
+                    "{} agrees to {emax:.1e} (max) and {emean:.1e} (mean)",
+                    self.check_label
                 )
             }
-            None => "no CVODE cross-check (CVODE unavailable or failed)".into(),
+            None => format!(
+                "no cross-check ({} unavailable or failed)",
+                self.check_label
+            ),
         };
         format!(
-            "reference: Dormand-Prince at rtol {REFERENCE_RTOL:.0e}: window max |w| = {:.9e} N, \
-             mean |w| = {:.9e} N ({:.2} s CPU, {}); {check}",
+            "reference: {}: window max |w| = {:.9e} N, mean |w| = {:.9e} N ({:.2} s CPU, {}); \
+             {check}",
+            self.label,
             self.max,
             self.mean,
             self.outcome.seconds,
@@ -351,7 +407,7 @@ fn initial_order(solver: Solver) -> f64 {
         Solver::Own(Method::ImplicitEuler) => 1.0,
         // Tolerance-proportional for the adaptive methods, less for BDF.
         Solver::Own(Method::Dopri5 | Method::Radau5) => 1.0,
-        Solver::Own(Method::Cvode) | Solver::DiffsolBdf => 0.8,
+        Solver::Own(Method::Cvode) | Solver::DiffsolBdf | Solver::Bdf(_) => 0.8,
     }
 }
 
@@ -387,7 +443,32 @@ pub fn search(
     budget_s: f64,
     max_trials: usize,
 ) -> Found {
-    let mut setting = initial_setting(solver, scenario);
+    search_from(
+        scenario,
+        reference,
+        solver,
+        initial_setting(solver, scenario),
+        target,
+        budget_s,
+        max_trials,
+    )
+}
+
+/// As [`search`], from the setting `initial` (its kind, a tolerance or a
+/// step, is kept). With a tolerance, a run that takes more than
+/// `budget_s` CPU seconds and still misses the target low ends the search
+/// (a tighter tolerance only costs more).
+pub fn search_from(
+    scenario: &Scenario,
+    reference: &Reference,
+    solver: Solver,
+    initial: Setting,
+    target: f64,
+    budget_s: f64,
+    max_trials: usize,
+) -> Found {
+    let mut setting = initial;
+    let mut over_budget = false;
     let mut order = initial_order(solver);
     // (log setting, log error) of the successful trials.
     let mut points: Vec<(f64, f64)> = Vec::new();
@@ -395,7 +476,11 @@ pub fn search(
     let mut below: Option<f64> = None;
     let mut above: Option<f64> = None;
     let mut best: Option<Found> = None;
+    // Log of the smallest setting whose run fits the budget, from the
+    // latest trial; (log setting, log CPU seconds) of the trials.
     let mut budget_bound: Option<f64> = None;
+    let mut costs: Vec<(f64, f64)> = Vec::new();
+    let mut bound_hit = false;
     let score = |e: f64| (e / target).ln().abs();
     for trial in 1..=max_trials {
         let x = setting.value().ln();
@@ -428,11 +513,30 @@ pub fn search(
                 } else {
                     above = Some(above.map_or(x, |a: f64| a.min(x)));
                 }
-                if solver.fixed_step() {
-                    // Cost ~ 1/h: the smallest step that fits the budget.
-                    let h_min = setting.value() * outcome.seconds / budget_s;
-                    budget_bound = Some(budget_bound.map_or(h_min, |b: f64| b.max(h_min)));
+                if matches!(setting, Setting::Rtol(_))
+                    && outcome.seconds > budget_s
+                    && error > target
+                {
+                    over_budget = true;
+                    points.push((x, error.ln()));
+                    break;
                 }
+                // The smallest setting that fits the budget: cost ~
+                // setting^-p, p fitted to the last two trials (before two:
+                // 1 for a fixed step, 1/2 for a tolerance, a first-order
+                // method's, the steepest of those compared).
+                costs.push((x, outcome.seconds.max(1e-9).ln()));
+                let mut p = if matches!(setting, Setting::Step(_)) {
+                    1.0
+                } else {
+                    0.5
+                };
+                if let [.., (x1, c1), (x2, c2)] = costs[..]
+                    && (x2 - x1).abs() > 1e-9
+                {
+                    p = (-(c2 - c1) / (x2 - x1)).clamp(0.1, 1.5);
+                }
+                budget_bound = Some(x + (outcome.seconds / budget_s).ln() / p);
                 points.push((x, error.ln()));
             }
             _ => {
@@ -466,9 +570,10 @@ pub fn search(
             next = hi - 2f64.ln();
         }
         if let Some(bound) = budget_bound
-            && next < bound.ln()
+            && next < bound
         {
-            next = bound.ln();
+            next = bound;
+            bound_hit = true;
             if (next - x).abs() < 1e-3 || below.is_some_and(|b| b >= next) {
                 break;
             }
@@ -483,13 +588,13 @@ pub fn search(
         )
     });
     if !found.on_target {
-        found.note = Some(match budget_bound {
-            Some(_) if found.error > target => format!(
+        found.note = Some(match () {
+            () if over_budget || (bound_hit && found.error > target) => format!(
                 "the target {target:.0e} is out of reach within {budget_s:.1} s CPU per run; \
                  best reached {:.2e}",
                 found.error
             ),
-            _ => format!(
+            () => format!(
                 "the search did not land within a factor 2 of {target:.0e} in {max_trials} \
                  runs; closest {:.2e}",
                 found.error

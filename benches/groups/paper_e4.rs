@@ -30,7 +30,9 @@ use criterion::Criterion;
 use railwear_sim::{Scenario, run_scenario};
 use std::hint::black_box;
 
-use crate::common::{Found, Reference, Setting, Solver, machine, peer, scenario, search, spec};
+use crate::common::{
+    Found, Reference, Setting, Solver, machine, peer, scenario, search, solver_spec,
+};
 
 /// Target relative error of the window max of |w|.
 pub const TARGET: f64 = 1e-6;
@@ -48,8 +50,8 @@ struct Row {
 /// The scenario with the method's settings, ready to run.
 fn configured(base: &Scenario, solver: Solver, setting: Setting) -> Scenario {
     let mut s = base.clone();
-    if let Solver::Own(method) = solver {
-        s.run.integrator = spec(method, setting);
+    if matches!(solver, Solver::Own(_) | Solver::Bdf(_)) {
+        s.run.integrator = solver_spec(solver, setting);
     }
     s
 }
@@ -57,7 +59,7 @@ fn configured(base: &Scenario, solver: Solver, setting: Setting) -> Scenario {
 /// One timed iteration: a full run; returns the window max of |w|.
 fn run_once(s: &Scenario, solver: Solver, setting: Setting) -> f64 {
     match solver {
-        Solver::Own(_) => {
+        Solver::Own(_) | Solver::Bdf(_) => {
             run_scenario(s, None)
                 .expect("the run succeeds")
                 .summary
@@ -142,12 +144,12 @@ pub fn criterion_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/criterion")
 }
 
-/// Criterion's median time [s] of `paper_e4/<id>`, if criterion measured
+/// Criterion's median time [s] of `<group>/<id>`, if criterion measured
 /// it in this process (a file older than `since` is a previous run's, and
 /// `--test` mode measures nothing).
-fn median_seconds(id: &str, since: SystemTime) -> Option<f64> {
+pub fn median_seconds_in(group: &str, id: &str, since: SystemTime) -> Option<f64> {
     let path = criterion_dir()
-        .join("paper_e4")
+        .join(group)
         .join(id)
         .join("new/estimates.json");
     if std::fs::metadata(&path).ok()?.modified().ok()? < since {
@@ -160,7 +162,7 @@ fn median_seconds(id: &str, since: SystemTime) -> Option<f64> {
 
 /// Prints and writes the table of the group's results.
 fn summary(rows: &[Row], reference: &Reference, since: SystemTime) {
-    let median_seconds = |id: &str| median_seconds(id, since);
+    let median_seconds = |id: &str| median_seconds_in("paper_e4", id, since);
     let cvode = rows
         .iter()
         .find(|r| r.solver.id() == "cvode")
