@@ -11,6 +11,12 @@
 //! Writes `docs/work_precision.csv` and `docs/work_precision_e3.png`,
 //! `docs/work_precision_e4.png` (into `$BENCH_OUT` instead of `docs/` when
 //! that is set). `--quick` runs a coarse grid (for testing the bench).
+//!
+//! `cargo bench --bench work_precision -- flexible` runs the flexible
+//! track's sweep instead ([`flexible`]): `flexible-f2` on the full FE plant
+//! (Radau5, CVODE with KLU and orders capped at 2, implicit Euler) and on
+//! the modal plant to 4 kHz (Dormand-Prince, Radau5), one run per setting,
+//! into `work_precision_flexible.csv` and `work_precision_flexible.png`.
 // A bench stops at the first failure.
 #![allow(clippy::expect_used, clippy::panic)]
 
@@ -115,10 +121,14 @@ fn out_dir() -> PathBuf {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    if args.iter().skip(1).any(|a| a == "flexible") {
+        flexible(quick);
+        return;
+    }
     if !common::selected(&args, "work_precision") {
         return;
     }
-    let quick = args.iter().any(|a| a == "--quick");
     let dir = out_dir();
     std::fs::create_dir_all(&dir).expect("the output folder can be created");
     eprintln!("work_precision: {}", machine());
@@ -248,6 +258,199 @@ fn main() {
         }
     }
     let path = dir.join("work_precision.csv");
+    std::fs::write(&path, csv).expect("the CSV can be written");
+    eprintln!("wrote {}", path.display());
+}
+
+/// A flexible-track series stops after a run longer than this [s CPU].
+const FLEXIBLE_SERIES_LIMIT_S: f64 = 20.0;
+
+/// The flexible track's work-precision sweep: `flexible-f2` (24 bays of
+/// 20 elements, 0.14 s at 15 m/s, window 0.6-2.1 m), the relative error
+/// of the window max and mean of |w| against each formulation's reference
+/// (full FE: Radau5 at rtol 1e-10; modal 4 kHz: Dormand-Prince at 1e-10),
+/// against the thread CPU time of one full run (`run_scenario`: plant
+/// built, modal basis included, integration, outputs). Each series runs
+/// from loose to tight and stops after a run over
+/// [`FLEXIBLE_SERIES_LIMIT_S`].
+fn flexible(quick: bool) {
+    use railwear_methods::{BdfSettings, LinearSolver};
+    use railwear_model::flexible::FormulationSpec;
+
+    let dir = out_dir();
+    std::fs::create_dir_all(&dir).expect("the output folder can be created");
+    eprintln!("work_precision flexible: {}", machine());
+    let per = if quick { 1 } else { 2 };
+    let rtols = |a, b| {
+        decades(a, b, per)
+            .into_iter()
+            .map(Setting::Rtol)
+            .collect::<Vec<_>>()
+    };
+    let klu2 = Solver::Bdf(BdfSettings {
+        linear_solver: LinearSolver::Klu,
+        max_order: Some(2),
+        stability_limit_detection: false,
+    });
+    let base = |modal: bool| {
+        let mut s = scenario("flexible-f2", None);
+        if let Some(f) = s.model.track.flexible.as_mut() {
+            f.formulation = if modal {
+                FormulationSpec::Modal { cutoff: 4000.0 }
+            } else {
+                FormulationSpec::Full
+            };
+        }
+        s
+    };
+    let cases: Vec<(&str, bool, Solver, Vec<Setting>)> = vec![
+        (
+            "radau5, full FE",
+            false,
+            Solver::Own(Method::Radau5),
+            rtols(-4.0, -9.0),
+        ),
+        (
+            "cvode KLU orders<=2, full FE",
+            false,
+            klu2,
+            rtols(-3.0, -8.0),
+        ),
+        (
+            "implicit_euler (adaptive), full FE",
+            false,
+            Solver::Own(Method::ImplicitEuler),
+            rtols(-3.0, -8.0),
+        ),
+        (
+            "dopri5, modal 4 kHz",
+            true,
+            Solver::Own(Method::Dopri5),
+            rtols(-4.0, -10.0),
+        ),
+        (
+            "radau5, modal 4 kHz",
+            true,
+            Solver::Own(Method::Radau5),
+            rtols(-4.0, -10.0),
+        ),
+    ];
+    let references = [false, true].map(|modal| {
+        let sc = base(modal);
+        let r = if modal {
+            Reference::by(
+                &sc,
+                (Solver::Own(Method::Dopri5), Setting::Rtol(1e-10)),
+                (Solver::Own(Method::Radau5), Setting::Rtol(1e-9)),
+            )
+        } else {
+            Reference::by(
+                &sc,
+                (Solver::Own(Method::Radau5), Setting::Rtol(1e-10)),
+                (Solver::Own(Method::Radau5), Setting::Rtol(1e-9)),
+            )
+        };
+        eprintln!(
+            "flexible-f2 ({}): {}",
+            if modal { "modal" } else { "full FE" },
+            r.describe()
+        );
+        r
+    });
+    let mut csv = String::from(
+        "series,setting,value,error_max,error_mean,cpu_s,steps,rejected,rhs,jacobians,lu,newton\n",
+    );
+    let mut series_max = Vec::new();
+    let mut series_mean = Vec::new();
+    for (colour, (label, modal, solver, grid)) in cases.into_iter().enumerate() {
+        let sc = base(modal);
+        let reference = &references[usize::from(modal)];
+        let mut pts_max = Vec::new();
+        let mut pts_mean = Vec::new();
+        for setting in grid {
+            match run_median(&sc, solver, setting, 1) {
+                Ok(o) => {
+                    let (emax, emean) = reference.errors(&o);
+                    eprintln!(
+                        "flexible-f2 {label:<36} {:<18} error max {emax:.2e} mean {emean:.2e}  \
+                         {:>9.3} s  {}",
+                        setting.describe(),
+                        o.seconds,
+                        o.work.describe()
+                    );
+                    let _ = writeln!(
+                        csv,
+                        "{label},{},{:e},{emax:e},{emean:e},{:e},{}",
+                        setting.kind(),
+                        setting.value(),
+                        o.seconds,
+                        o.work.csv()
+                    );
+                    // The reference's own run (error 0) has no place on a
+                    // log axis: it stays in the CSV only.
+                    if emax > 0.0 {
+                        pts_max.push((emax, o.seconds));
+                    }
+                    if emean > 0.0 {
+                        pts_mean.push((emean, o.seconds));
+                    }
+                    if o.seconds > FLEXIBLE_SERIES_LIMIT_S {
+                        eprintln!(
+                            "flexible-f2 {label}: stops here (over {FLEXIBLE_SERIES_LIMIT_S} s)"
+                        );
+                        break;
+                    }
+                }
+                Err(e) => {
+                    eprintln!(
+                        "flexible-f2 {label:<36} {:<18} failed: {e}",
+                        setting.describe()
+                    );
+                    let _ = writeln!(
+                        csv,
+                        "{label},{},{:e},,,,,,,,,",
+                        setting.kind(),
+                        setting.value()
+                    );
+                }
+            }
+        }
+        series_max.push(Series {
+            label: label.to_string(),
+            points: pts_max,
+            colour,
+        });
+        series_mean.push(Series {
+            label: label.to_string(),
+            points: pts_mean,
+            colour,
+        });
+    }
+    let guides = || vec![(1e-5, "vertical: 1e-5, the flexible_e4 target".to_string())];
+    let panels = [
+        Panel {
+            title: "flexible-f2: window max of |w|".into(),
+            x_label: "relative error of the window max of |w|".into(),
+            y_label: "CPU time per run [s]".into(),
+            series: series_max,
+            guides: guides(),
+            levels: vec![(0.14, "horizontal: real time (0.14 s)".into())],
+        },
+        Panel {
+            title: "flexible-f2: window mean of |w|".into(),
+            x_label: "relative error of the window mean of |w|".into(),
+            y_label: "CPU time per run [s]".into(),
+            series: series_mean,
+            guides: guides(),
+            levels: vec![(0.14, "horizontal: real time (0.14 s)".into())],
+        },
+    ];
+    let png = dir.join("work_precision_flexible.png");
+    match log_log(&png, &panels, 1500, 620) {
+        Ok(()) => eprintln!("flexible-f2: wrote {}", png.display()),
+        Err(e) => eprintln!("flexible-f2: no plot: {e}"),
+    }
+    let path = dir.join("work_precision_flexible.csv");
     std::fs::write(&path, csv).expect("the CSV can be written");
     eprintln!("wrote {}", path.display());
 }
