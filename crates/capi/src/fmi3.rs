@@ -1,6 +1,6 @@
 //! FMI 3.0 co-simulation on the same run as the C ABI: the functions of
 //! `fmi3Functions.h` that `railwear.fmu` exports (its binary is this
-//! library), and its `modelDescription.xml` ([`model_description`]).
+//! library), and its `modelDescription.xml` ([`model_description`](crate::fmi3::model_description)).
 //!
 //! Between communication points the plant's own integrator runs
 //! ([`Run::advance_to`]); the input i_des \[A\] is held over a step (a new

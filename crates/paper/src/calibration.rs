@@ -360,7 +360,7 @@ pub struct Margins {
     pub c2: f64,
     /// C3: `min(1 - |lambda / lambda_expected - 1| / 0.1, log2(nearness))`,
     /// nearness being how much nearer the torsional mode lies to the peak
-    /// than any other mode ([`torsion_nearness`]).
+    /// than any other mode ([`torsion_nearness`](crate::claims::torsion_nearness)).
     pub c3: f64,
     /// C5: `min(ln((1 - 0.65) / (1 - reduction)), ln((1 - short) / (1 - long)))`, NaN if not run.
     pub c5: f64,

@@ -121,7 +121,7 @@ pub fn placement_for_run(track: &FlexibleTrack, distance: f64) -> Result<WheelPl
 /// The flexible track of `scenario`'s model, checked for a receptance at
 /// `points` (each must lie on the rail), as `railwear receptance` and the
 /// Python package's `receptance` build it; compute the curves with
-/// [`receptance`](railwear_model::flexible::receptance).
+/// [`receptance`](fn@railwear_model::flexible::receptance).
 ///
 /// # Errors
 /// [`SimError::Setting`] (key `model.track.flexible`) when the model has

@@ -17,7 +17,7 @@
 //! Each case gives one [`Record`], a line of JSON appended to
 //! `DIR/records-I-of-N.jsonl` and synced before the next is written. A rerun
 //! into the same directory skips the cases whose records are complete and
-//! drops any half-written one ([`run`]); [`merge`] gathers the records of
+//! drops any half-written one ([`run`]); [`gather`] gathers the records of
 //! one or more directories (the shards of a job array) into the
 //! case-ordered table ([`table`]), refusing missing and duplicated cases.
 //!

@@ -48,7 +48,7 @@
 //! - After landing on a declared stop time, CVODE is restarted from
 //!   `(t_stop, y)` with `CVodeReInit` (counted in
 //!   [`Statistics::restarts`]); the restart is done at the start of the next
-//!   step, so that [`Integrator::interpolate`] still works inside the step
+//!   step, so that [`IntegratorCore::interpolate`] still works inside the step
 //!   that ended on the stop time. Landing on `t_limit` is not a restart.
 //! - Right-hand side evaluations at or after an armed stop time go to
 //!   [`OdeSystem::rhs_left`].

@@ -87,8 +87,8 @@ pub enum GmresPreconditioner {
     Jacobi,
 }
 
-/// Which linear solver CVODE's Newton iteration uses (see the
-/// [module documentation](self) for what each needs and costs).
+/// Which linear solver CVODE's Newton iteration uses (the table at the top
+/// of `solvers/cvode/src/linear_solver.rs` says what each needs and costs).
 ///
 /// ```
 /// use railwear_cvode::{Bandwidths, CvodeLinearSolver, CvodeSettings, GmresPreconditioner};

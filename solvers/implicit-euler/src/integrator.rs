@@ -506,17 +506,17 @@ impl IntegratorCore for ImplicitEuler {
         Ok(())
     }
 
-    /// The current time \[s\] (NaN before [`IntegratorCore::init`]).
+    /// The current time \[s\] (NaN before [`Integrator::init`](railwear_ode::Integrator::init)).
     fn time(&self) -> f64 {
         self.ws.as_ref().map_or(f64::NAN, |ws| ws.t)
     }
 
-    /// The current state (empty before [`IntegratorCore::init`]).
+    /// The current state (empty before [`Integrator::init`](railwear_ode::Integrator::init)).
     fn state(&self) -> &[f64] {
         self.ws.as_ref().map_or(&[], |ws| &ws.y)
     }
 
-    /// The work done since [`IntegratorCore::init`].
+    /// The work done since [`Integrator::init`](railwear_ode::Integrator::init).
     fn statistics(&self) -> Statistics {
         self.stats
     }

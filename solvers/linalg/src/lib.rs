@@ -601,12 +601,12 @@ pub struct JacobianPoint<'a> {
 #[non_exhaustive]
 pub enum LinearSolver {
     /// Sparse LU when the system declares a Jacobian pattern and has more
-    /// than [`SPARSE_FROM_DIM`](crate::SPARSE_FROM_DIM) states, dense LU
+    /// than [`SPARSE_FROM_DIM`] states, dense LU
     /// otherwise (the default).
     #[default]
     Auto,
     /// Dense LU whatever the system declares (refused above
-    /// [`DENSE_MAX_DIM`](crate::DENSE_MAX_DIM) states).
+    /// [`DENSE_MAX_DIM`] states).
     Dense,
     /// Sparse LU on the declared pattern (refused for a system without one).
     /// The Jacobian comes from the system's sparse Jacobian, or else from

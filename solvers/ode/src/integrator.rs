@@ -18,7 +18,7 @@ pub enum Landing {
 pub struct Step {
     /// Time at the start of the step \[s\].
     pub t_start: f64,
-    /// Time at the end of the step \[s\]; the integrator's [`time`](Integrator::time) now.
+    /// Time at the end of the step \[s\]; the integrator's [`time`](IntegratorCore::time) now.
     pub t_end: f64,
     /// Whether the step landed on a limit or a stop time.
     pub landing: Landing,
