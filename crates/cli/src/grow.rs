@@ -17,11 +17,13 @@ use railwear_paper::figures::{Curve, Figure, Marker, save};
 use crate::atomic::{AtomicFile, StagedDir, write_file};
 use crate::failure::Failure;
 
-/// The streamed outputs of one run.
+/// The streamed outputs of one run, and the section's grid \[m\] the
+/// profiles are written on.
 struct Streams {
     spectrum: AtomicFile,
     profiles: AtomicFile,
     mass: AtomicFile,
+    grid: Vec<f64>,
 }
 
 impl Streams {
@@ -31,10 +33,10 @@ impl Streams {
     /// (`profiles.csv`).
     fn write(&mut self, study: &GrowthStudy, event: &StudyEvent<'_>) -> std::io::Result<()> {
         let g = &study.growth;
-        let grid = g.grid();
+        let (profiles, grid) = (&mut self.profiles, &self.grid);
         let mut write_profile =
             |track, update: usize, passages: f64, profile: &[f64]| -> std::io::Result<()> {
-                let w = self.profiles.writer()?;
+                let w = profiles.writer()?;
                 for (x, r) in grid.iter().zip(profile) {
                     writeln!(w, "{track},{update},{passages},{x},{r:e}")?;
                 }
@@ -175,6 +177,7 @@ pub fn study_into(
         spectrum: open("spectrum.csv")?,
         profiles: open("profiles.csv")?,
         mass: open("removed_mass.csv")?,
+        grid: study.growth.grid(),
     };
     let bands = railwear_growth::third_octave_bands(study.growth.bands[0], study.growth.bands[1]);
     {

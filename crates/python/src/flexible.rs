@@ -138,7 +138,7 @@ fn study(spec: &Bound<'_, PyAny>) -> PyResult<GrowthStudy> {
     let py = spec.py();
     let loaded = if let Ok(text) = spec.cast::<PyString>() {
         let text = text.to_str()?;
-        if text.contains('\n') || text.contains('=') {
+        if crate::scenario::looks_like_toml(text) {
             GrowthStudy::from_toml(text)
         } else {
             GrowthStudy::load(text)

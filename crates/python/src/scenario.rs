@@ -21,7 +21,7 @@ pub struct PyScenario {
 }
 
 /// Whether `text` is meant as TOML rather than a name or a path.
-fn looks_like_toml(text: &str) -> bool {
+pub(crate) fn looks_like_toml(text: &str) -> bool {
     text.contains('\n') || text.contains('=')
 }
 
