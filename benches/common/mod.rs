@@ -17,8 +17,8 @@ pub mod plot;
 use std::time::Instant;
 
 use railwear_methods::{BdfSettings, LinearSolver, Method};
-use railwear_model::Plant;
 use railwear_model::measures::{Spectrum, WindowAccumulator};
+use railwear_model::{NamedSignals, Plant};
 use railwear_sim::{IntegratorSpec, SHORT_WAVES, Scenario, run_scenario};
 
 /// One of the integrators compared: the project's own four, or the peer.

@@ -18,8 +18,8 @@
 use std::cell::{Cell, RefCell};
 
 use diffsol::{FaerLU, FaerMat, FaerVec, OdeBuilder, OdeSolverMethod, Vector};
-use railwear_model::Plant;
 use railwear_model::measures::{Spectrum, WindowAccumulator};
+use railwear_model::{NamedSignals, Plant};
 use railwear_ode::OdeSystem;
 use railwear_sim::{SHORT_WAVES, Scenario};
 

@@ -9,6 +9,7 @@
 //! the RMS difference of w against the continuous law (docs/embedding.md
 //! records the table).
 
+use railwear_model::NamedSignals;
 use std::error::Error;
 
 use railwear_capi::engine::{

@@ -4,6 +4,7 @@
 //!
 //! `cargo run --profile test -p railwear-capi --example e4_reference -- OUT.csv`
 
+use railwear_model::NamedSignals;
 use std::error::Error;
 use std::fmt::Write as _;
 use std::path::PathBuf;

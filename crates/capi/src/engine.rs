@@ -9,7 +9,7 @@ use std::str::FromStr;
 use std::sync::Arc;
 
 use railwear_methods::Method;
-use railwear_model::{ControllerSpec, Plant};
+use railwear_model::{ControllerSpec, NamedSignals, Plant};
 use railwear_ode::{Integrator, OdeSystem, Statistics};
 use railwear_sim::{RunSpec, Scenario, tabulate_for_run};
 

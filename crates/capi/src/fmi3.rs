@@ -16,6 +16,7 @@
 //! states, types other than Float64, Boolean and String) are exported, as
 //! the standard requires, and return `fmi3Error` with a log message.
 
+use railwear_model::NamedSignals;
 use std::ffi::{CStr, CString, c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -1057,6 +1058,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
 
     use super::OUTPUTS;
+    use railwear_model::NamedSignals;
 
     /// The FMU's units are the plant's own (`Plant::output_units`), in
     /// FMI's notation: `1` for a dimensionless `-`, `m/s2` for `m/s^2`,

@@ -38,7 +38,7 @@ use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use engine::{CapiError, PlantHandle, Run, Settings};
-use railwear_model::Plant;
+use railwear_model::{NamedSignals, Plant};
 use railwear_sim::{SCENARIOS, Scenario};
 
 /// What a call did: `RAILWEAR_STATUS_OK` or why it failed (then

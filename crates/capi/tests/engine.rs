@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_capi::engine::{PlantHandle, Run, Settings, load_scenario};
+use railwear_model::NamedSignals;
 use railwear_sim::{Scenario, run_plant};
 
 /// Every output at every sample of `railwear simulate` for `scenario`

@@ -12,7 +12,7 @@ use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use railwear_model::Plant;
+use railwear_model::{NamedSignals, Plant};
 use railwear_sim::Scenario;
 use serde_json::Value;
 

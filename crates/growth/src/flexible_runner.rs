@@ -30,7 +30,7 @@ use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrack, FlexibleTrackParams, FormulationSpec, MassModel, ModalBasis,
     WheelPlacement,
 };
-use railwear_model::{Irregularity, ModelError, ModelSpec, Profile};
+use railwear_model::{Irregularity, ModelError, ModelSpec, NamedSignals, Profile};
 use railwear_ode::solve;
 
 use crate::error::GrowthError;

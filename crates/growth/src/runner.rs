@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use railwear_model::{Irregularity, ModelSpec, Plant, Profile};
+use railwear_model::{Irregularity, ModelSpec, NamedSignals, Plant, Profile};
 use railwear_ode::solve;
 
 use crate::error::GrowthError;

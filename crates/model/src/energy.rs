@@ -48,7 +48,7 @@ impl Plant {
             let k = l.torsion + 2 * j;
             e += 0.5 * m.mass * y[k + 1] * y[k + 1] + 0.5 * m.stiffness * y[k] * y[k];
         }
-        e + self.contact().elastic_energy(p.delta)
+        e + self.contact().elastic_energy(p.contact.delta)
     }
 
     /// The power terms at `(t, y)`.
@@ -66,16 +66,16 @@ impl Plant {
             dissipation += m.damping * y[k + 1] * y[k + 1];
         }
         dissipation += seg.damping * p.dzt * p.dzt + p.f_act * p.dzt;
-        if !p.normal.lost {
+        if !p.contact.normal.lost {
             dissipation += self.contact().damping() * p.rate * p.rate;
         }
-        let contact_force = p.normal.force - self.load();
+        let contact_force = p.contact.normal.force - self.load();
         let dkt_dt = self.speed() * seg.stiffness_slope(p.xi);
         PowerTerms {
             irregularity: contact_force * p.dh,
             stiffness_variation: 0.5 * dkt_dt * p.zt * p.zt
                 + p.dzt * (p.kt * self.static_deflection() - self.load()),
-            creep: -self.radius() * p.t_dyn * p.dphi,
+            creep: -self.radius() * p.contact.t_dyn * p.dphi,
             dissipation,
         }
     }

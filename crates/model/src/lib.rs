@@ -32,6 +32,7 @@ pub mod measures;
 mod outputs;
 mod plant;
 pub mod presets;
+mod rolling;
 mod spec;
 mod track;
 mod wheelset;
@@ -50,6 +51,7 @@ pub use linear::{
     Eigenmode, Linearisation, MAX_EIGEN_ITERATIONS, ModeKind, WearLinearisation, eigenvalues,
     linearise, torsional_mode, wear_linearisation,
 };
+pub use outputs::{NamedSignals, SignalNames};
 pub use plant::{
     EQUILIBRIUM_TOLERANCE, MAX_NEWTON_ITERATIONS, Plant, StateLayout, TABLE_CHUNK_SAMPLES,
     TABLE_MARGIN, WearPoint, table_chunks,

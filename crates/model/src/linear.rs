@@ -7,6 +7,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use railwear_ode::Branch;
 use serde::Serialize;
 
+use crate::outputs::NamedSignals;
 use crate::plant::{Excitation, Plant};
 
 /// One eigenmode of the linearised plant.
@@ -357,10 +358,10 @@ pub fn wear_linearisation(plant: &Plant) -> Result<WearLinearisation, crate::Mod
     let p = plant.point(0.0, &state, Branch::Right, Excitation::Off);
     let mut jacobian = vec![0.0; n * n];
     plant.jacobian_at(&p, &mut jacobian);
-    let nd = p.normal.d_compression;
-    let nr = p.normal.d_rate;
-    let fs = p.creep.d_creepage;
-    let fnl = p.creep.d_normal;
+    let nd = p.contact.normal.d_compression;
+    let nr = p.contact.normal.d_rate;
+    let fs = p.contact.creep.d_creepage;
+    let fnl = p.contact.creep.d_normal;
     let radius = plant.radius();
     let speed = plant.speed();
     let mut input_h = vec![0.0; n];
@@ -380,10 +381,10 @@ pub fn wear_linearisation(plant: &Plant) -> Result<WearLinearisation, crate::Mod
     }
     // W = F(s, N) s: dW = (F_s s + F) ds + F_N s dN, taken with the sign
     // of the steady W so that it is the change of |W|.
-    let s0 = p.creepage;
-    let w0 = p.creep.force * s0;
+    let s0 = p.contact.creepage;
+    let w0 = p.contact.creep.force * s0;
     let sign = if w0 < 0.0 { -1.0 } else { 1.0 };
-    let dw_ds = sign * (fs * s0 + p.creep.force);
+    let dw_ds = sign * (fs * s0 + p.contact.creep.force);
     let dw_dn = sign * fnl * s0;
     let mut wear_state = vec![0.0; n];
     for (i, m) in plant.vertical_modes().iter().enumerate() {

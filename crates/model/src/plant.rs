@@ -3,12 +3,13 @@
 
 use railwear_ode::{Branch, OdeSystem, RhsError};
 
-use crate::contact::{Contact, NormalForce};
-use crate::creep::{CreepForce, CreepLaw};
+use crate::contact::Contact;
+use crate::creep::CreepLaw;
 use crate::device::{ControlInput, ControlLaw, CurrentDemand};
-use crate::error::{ModelError, positive};
+use crate::error::ModelError;
 use crate::irregularity::Irregularity;
-use crate::outputs::{DerivedOutput, flag};
+use crate::outputs::{DerivedOutput, NamedSignals, SignalNames, flag};
+use crate::rolling::{AtContact, ContactState, RollingWheelset, contact_outputs};
 use crate::spec::ModelSpec;
 use crate::track::{Segment, validate_track};
 use crate::wheelset::Mode;
@@ -63,14 +64,10 @@ pub(crate) struct Point {
     pub zt: f64,
     pub dzt: f64,
     pub dphi: f64,
-    pub delta: f64,
+    /// Compression rate \[m/s\].
     pub rate: f64,
-    pub normal: NormalForce,
-    pub eps: f64,
-    pub creepage: f64,
-    pub creep: CreepForce,
-    /// Dynamic longitudinal force T = T_c - T_c0 \[N\].
-    pub t_dyn: f64,
+    /// Compression, normal and creep forces, creepages.
+    pub contact: ContactState,
     /// Device damping b(i) and its slope; zero off device segments.
     pub device_damping: f64,
     pub device_slope: f64,
@@ -86,29 +83,28 @@ pub(crate) struct Point {
 /// Build it from a [`ModelSpec`]; it implements [`OdeSystem`] with an
 /// analytic Jacobian and a left branch at segment boundaries, and exposes
 /// named states, inputs and outputs for embedding in a control loop.
+///
+/// # Outputs
+/// Through [`NamedSignals`]: the states, then `T` and `eps` (the paper's
+/// eight outputs), then `xi` \[m\], `h` \[m\], `dh` [m/s], `dk_t` [N/m],
+/// `k_t` [N/m], `N` \[N\], `delta` \[m\], `T_c` \[N\], `s` [-], `w` \[N\]
+/// (abrasion rate `-T eps`), `W` \[N\] (T-gamma wear number `-T_c s`,
+/// J/m), `F_act` \[N\], `i_act` \[A\] (when not a state), `i_des` \[A\],
+/// `ddz_t` [m/s^2], `z_wheel` \[m\], `contact_loss` (1 when N = 0),
+/// `segment` (index). The states' units are `m`, `m/s`, `rad`, `rad/s`,
+/// `A`.
 #[derive(Debug, Clone)]
 pub struct Plant {
     spec: ModelSpec,
-    speed: f64,
-    radius: f64,
-    load: f64,
+    wheelset: RollingWheelset,
     z0: f64,
-    vertical: Vec<Mode>,
-    torsional: Vec<Mode>,
     segments: Vec<Segment>,
     boundary_times: Vec<f64>,
-    contact: Contact,
-    creep: CreepLaw,
-    eps0: f64,
-    preload_force: f64,
-    irregularity: Irregularity,
     layout: StateLayout,
-    state_names: Vec<String>,
-    output_names: Vec<String>,
-    output_units: Vec<&'static str>,
+    signals: SignalNames,
     /// The derived outputs this plant writes after its states, chosen once
     /// from the table (no name comparison per sample).
-    derived: Vec<&'static DerivedOutput<Point>>,
+    derived: Vec<DerivedOutput<Point>>,
     input_names: Vec<String>,
     current_demand: f64,
     relax_time: f64,
@@ -116,36 +112,39 @@ pub struct Plant {
 }
 
 /// The outputs after the states, in order (MODEL.md section 8): name,
-/// unit and value at a point. `i_act` is left out when the plant has a
-/// device (its current is then a state of that name).
-const DERIVED_OUTPUTS: [DerivedOutput<Point>; 20] = [
-    DerivedOutput::new("T", "N", |p| p.t_dyn),
-    DerivedOutput::new("eps", "-", |p| p.eps),
-    DerivedOutput::new("xi", "m", |p| p.xi),
-    DerivedOutput::new("h", "m", |p| p.h),
-    DerivedOutput::new("dh", "m/s", |p| p.dh),
-    DerivedOutput::new("dk_t", "N/m", |p| p.dk),
-    DerivedOutput::new("k_t", "N/m", |p| p.kt),
-    DerivedOutput::new("N", "N", |p| p.normal.force),
-    DerivedOutput::new("delta", "m", |p| p.delta),
-    DerivedOutput::new("T_c", "N", |p| -p.creep.force),
-    DerivedOutput::new("s", "-", |p| p.creepage),
-    DerivedOutput::new("w", "N", |p| -p.t_dyn * p.eps),
-    DerivedOutput::new("W", "J/m", |p| p.creep.force * p.creepage),
-    DerivedOutput::new("F_act", "N", |p| p.f_act),
-    DerivedOutput::new("i_act", "A", |p| p.current),
-    DerivedOutput::new("i_des", "A", |p| p.demand.current),
-    DerivedOutput::new("ddz_t", "m/s^2", |p| p.track_acc),
-    DerivedOutput::new("z_wheel", "m", |p| p.zw),
-    DerivedOutput::new("contact_loss", "-", |p| flag(p.normal.lost)),
-    DerivedOutput::new("segment", "-", |p| p.segment as f64),
-];
+/// unit and value at a point, the contact's block (`N` to `W`) shared with
+/// the flexible track. `i_act` is left out when the plant has a device (its
+/// current is then a state of that name).
+fn derived_outputs(has_device: bool) -> Vec<DerivedOutput<Point>> {
+    let head = [
+        DerivedOutput::new("T", "N", |p: &Point| p.contact.t_dyn),
+        DerivedOutput::new("eps", "-", |p| p.contact.eps),
+        DerivedOutput::new("xi", "m", |p| p.xi),
+        DerivedOutput::new("h", "m", |p| p.h),
+        DerivedOutput::new("dh", "m/s", |p| p.dh),
+        DerivedOutput::new("dk_t", "N/m", |p| p.dk),
+        DerivedOutput::new("k_t", "N/m", |p| p.kt),
+    ];
+    let tail = [
+        DerivedOutput::new("F_act", "N", |p: &Point| p.f_act),
+        DerivedOutput::new("i_act", "A", |p| p.current),
+        DerivedOutput::new("i_des", "A", |p| p.demand.current),
+        DerivedOutput::new("ddz_t", "m/s^2", |p| p.track_acc),
+        DerivedOutput::new("z_wheel", "m", |p| p.zw),
+        DerivedOutput::new("contact_loss", "-", |p| flag(p.contact.normal.lost)),
+        DerivedOutput::new("segment", "-", |p| p.segment as f64),
+    ];
+    head.into_iter()
+        .chain(contact_outputs())
+        .chain(tail)
+        .filter(|o| !(has_device && o.name == "i_act"))
+        .collect()
+}
 
-/// The derived outputs of a plant with (`true`) or without a device.
-fn derived_outputs(has_device: bool) -> impl Iterator<Item = &'static DerivedOutput<Point>> {
-    DERIVED_OUTPUTS
-        .iter()
-        .filter(move |o| !(has_device && o.name == "i_act"))
+impl AtContact for Point {
+    fn contact_state(&self) -> &ContactState {
+        &self.contact
+    }
 }
 
 impl Plant {
@@ -154,44 +153,12 @@ impl Plant {
     /// # Errors
     /// [`ModelError`] naming the first offending parameter.
     pub fn new(spec: &ModelSpec) -> Result<Self, ModelError> {
-        let speed = positive("speed", spec.speed)?;
-        let radius = positive("wheelset.radius", spec.wheelset.radius)?;
-        let load = positive("wheelset.load", spec.wheelset.load)?;
-        if spec.wheelset.vertical.is_empty() {
-            return Err(ModelError::Empty {
-                key: "wheelset.vertical".into(),
-                hint: "give at least one vertical mode",
-            });
-        }
-        if spec.wheelset.torsional.is_empty() {
-            return Err(ModelError::Empty {
-                key: "wheelset.torsional".into(),
-                hint: "give at least one torsional mode",
-            });
-        }
-        let vertical = spec
-            .wheelset
-            .vertical
-            .iter()
-            .enumerate()
-            .map(|(i, m)| Mode::new(m, &format!("wheelset.vertical[{i}]")))
-            .collect::<Result<Vec<_>, _>>()?;
-        let torsional = spec
-            .wheelset
-            .torsional
-            .iter()
-            .enumerate()
-            .map(|(i, m)| Mode::new(m, &format!("wheelset.torsional[{i}]")))
-            .collect::<Result<Vec<_>, _>>()?;
-        let segments = validate_track(&spec.track, speed)?;
-        let contact = Contact::new(&spec.contact, load)?;
-        let creep = CreepLaw::new(&spec.creep, speed)?;
-        let eps0 = creep.steady_creepage(spec.creep.preload_ratio, load)?;
-        let preload_force = creep.force(eps0, load).force;
-        let irregularity = Irregularity::new(&spec.irregularity)?;
+        let wheelset = RollingWheelset::new(spec)?;
+        let segments = validate_track(&spec.track, wheelset.speed)?;
+        let load = wheelset.load;
 
-        let nv = vertical.len();
-        let nt = torsional.len();
+        let nv = wheelset.vertical.len();
+        let nt = wheelset.torsional.len();
         let has_device = segments.iter().any(|s| s.device.is_some());
         let track = 2 * nv;
         let torsion = track + 2;
@@ -206,37 +173,17 @@ impl Plant {
             dim,
         };
         let mut state_names = Vec::with_capacity(dim);
-        let mut output_units = Vec::with_capacity(dim + DERIVED_OUTPUTS.len());
-        for m in &vertical {
-            state_names.push(format!("z_{}", m.name));
-            state_names.push(format!("dz_{}", m.name));
-            output_units.extend(["m", "m/s"]);
-        }
-        state_names.push("z_t".into());
-        state_names.push("dz_t".into());
-        output_units.extend(["m", "m/s"]);
-        for m in &torsional {
-            state_names.push(m.name.clone());
-            state_names.push(format!("d{}", m.name));
-            output_units.extend(["rad", "rad/s"]);
-        }
+        let mut units = Vec::with_capacity(dim);
+        wheelset.push_vertical_states(&mut state_names, &mut units);
+        state_names.extend(["z_t".to_string(), "dz_t".to_string()]);
+        units.extend(["m", "m/s"]);
+        wheelset.push_torsional_states(&mut state_names, &mut units);
         if has_device {
             state_names.push("i_act".into());
-            output_units.push("A");
+            units.push("A");
         }
-        let mut seen = std::collections::BTreeSet::new();
-        for name in &state_names[..dim - usize::from(has_device)] {
-            if !seen.insert(name.as_str()) || DERIVED_OUTPUTS.iter().any(|o| o.name == name) {
-                return Err(ModelError::Conflict {
-                    key: format!("state `{name}`"),
-                    reason: "mode names must give unique state names that differ from the output names",
-                });
-            }
-        }
-        let mut output_names = state_names.clone();
-        let derived: Vec<&'static DerivedOutput<Point>> = derived_outputs(has_device).collect();
-        output_names.extend(derived.iter().map(|o| o.name.to_string()));
-        output_units.extend(derived.iter().map(|o| o.unit));
+        let derived = derived_outputs(has_device);
+        let signals = SignalNames::new(state_names, units, &derived)?;
         let mut input_names = vec!["h".to_string(), "dh".to_string(), "dk_t".to_string()];
         let external = segments.iter().any(|s| {
             s.device
@@ -252,23 +199,12 @@ impl Plant {
         let boundary_times = segments.iter().skip(1).map(|s| s.t_start).collect();
         Self {
             spec: spec.clone(),
-            speed,
-            radius,
-            load,
+            wheelset,
             z0: load / segments[0].stiffness,
-            vertical,
-            torsional,
             segments,
             boundary_times,
-            contact,
-            creep,
-            eps0,
-            preload_force,
-            irregularity,
             layout,
-            state_names,
-            output_names,
-            output_units,
+            signals,
             derived,
             input_names,
             current_demand: 0.0,
@@ -289,7 +225,7 @@ impl Plant {
         self.jacobian_at(&p, &mut jac);
         if let Some(i) = jac.iter().position(|v| !v.is_finite()) {
             return Err(ModelError::OutOfRange {
-                key: format!("the equation of `{}`", self.state_names[i % n]),
+                key: format!("the equation of `{}`", self.state_names()[i % n]),
                 value: jac[i],
                 valid: "finite coefficients: a stiffness, damping or mass that overflows together with the others",
             });
@@ -309,12 +245,6 @@ impl Plant {
         &self.layout
     }
 
-    /// State names, in state-vector order.
-    #[must_use]
-    pub fn state_names(&self) -> &[String] {
-        &self.state_names
-    }
-
     /// Input names: `h` \[m\], `dh` [m/s], `dk_t` [N/m] (paper Table 2), and
     /// `i_des` \[A\] when a device takes an external demand.
     #[must_use]
@@ -322,58 +252,22 @@ impl Plant {
         &self.input_names
     }
 
-    /// Output names: the states, then `T` and `eps` (the paper's eight
-    /// outputs), then `xi` \[m\], `h` \[m\], `dh` [m/s], `dk_t` [N/m], `k_t`
-    /// [N/m], `N` \[N\], `delta` \[m\], `T_c` \[N\], `s` [-], `w` \[N\] (abrasion
-    /// rate `-T eps`), `W` \[N\] (T-gamma wear number `-T_c s`, J/m), `F_act`
-    /// \[N\], `i_act` \[A\] (when not a state), `i_des` \[A\], `ddz_t` [m/s^2],
-    /// `z_wheel` \[m\], `contact_loss` (1 when N = 0), `segment` (index).
-    #[must_use]
-    pub fn output_names(&self) -> &[String] {
-        &self.output_names
-    }
-
-    /// The SI unit of each output, in the order of
-    /// [`output_names`](Self::output_names) (`-` for ratios, flags and
-    /// indices): the states' (`m`, `m/s`, `rad`, `rad/s`, `A`), then the
-    /// derived outputs'.
-    #[must_use]
-    pub fn output_units(&self) -> &[&'static str] {
-        &self.output_units
-    }
-
-    /// Index of a state by name.
-    ///
-    /// # Errors
-    /// [`ModelError::UnknownName`] listing the states.
-    pub fn state_index(&self, name: &str) -> Result<usize, ModelError> {
-        find(&self.state_names, name, "state")
-    }
-
-    /// Index of an output by name.
-    ///
-    /// # Errors
-    /// [`ModelError::UnknownName`] listing the outputs.
-    pub fn output_index(&self, name: &str) -> Result<usize, ModelError> {
-        find(&self.output_names, name, "output")
-    }
-
     /// Vehicle speed v [m/s].
     #[must_use]
     pub fn speed(&self) -> f64 {
-        self.speed
+        self.wheelset.speed
     }
 
     /// Wheel radius r \[m\].
     #[must_use]
     pub fn radius(&self) -> f64 {
-        self.radius
+        self.wheelset.radius
     }
 
     /// Static wheel load P \[N\].
     #[must_use]
     pub fn load(&self) -> f64 {
-        self.load
+        self.wheelset.load
     }
 
     /// Average static track deflection z0 = P / k_ref \[m\].
@@ -385,25 +279,25 @@ impl Plant {
     /// Steady creepage eps0 of the pre-load [-].
     #[must_use]
     pub fn steady_creepage(&self) -> f64 {
-        self.eps0
+        self.wheelset.eps0
     }
 
     /// Pre-load creep force `F(eps0, P) = -T_c0` \[N\].
     #[must_use]
     pub fn preload_force(&self) -> f64 {
-        self.preload_force
+        self.wheelset.preload_force
     }
 
     /// The vertical modes.
     #[must_use]
     pub fn vertical_modes(&self) -> &[Mode] {
-        &self.vertical
+        &self.wheelset.vertical
     }
 
     /// The torsional modes.
     #[must_use]
     pub fn torsional_modes(&self) -> &[Mode] {
-        &self.torsional
+        &self.wheelset.torsional
     }
 
     /// The validated track segments.
@@ -415,19 +309,19 @@ impl Plant {
     /// The contact.
     #[must_use]
     pub fn contact(&self) -> &Contact {
-        &self.contact
+        &self.wheelset.contact
     }
 
     /// The creep law.
     #[must_use]
     pub fn creep(&self) -> &CreepLaw {
-        &self.creep
+        &self.wheelset.creep
     }
 
     /// The realised irregularity.
     #[must_use]
     pub fn irregularity(&self) -> &Irregularity {
-        &self.irregularity
+        &self.wheelset.irregularity
     }
 
     /// Sets the held current demand i_des \[A\] of devices with an external
@@ -460,7 +354,7 @@ impl Plant {
     pub fn state_scales(&self) -> Vec<f64> {
         let l = &self.layout;
         let mut scales = vec![0.0; l.dim];
-        let z = self.load / self.contact.stiffness();
+        let z = self.wheelset.load / self.wheelset.contact.stiffness();
         let v = z * 2.0 * std::f64::consts::PI * 500.0;
         for i in 0..l.vertical {
             scales[2 * i] = z;
@@ -468,14 +362,8 @@ impl Plant {
         }
         scales[l.track] = z;
         scales[l.track + 1] = v;
-        let eps = if self.eps0 > 0.0 {
-            self.eps0
-        } else {
-            self.load / self.creep.f11()
-        };
-        let rate = eps * self.speed / self.radius;
-        for (j, m) in self.torsional.iter().enumerate() {
-            scales[l.torsion + 2 * j] = rate / (2.0 * std::f64::consts::PI * m.frequency());
+        for (j, (angle, rate)) in self.wheelset.torsional_scales().enumerate() {
+            scales[l.torsion + 2 * j] = angle;
             scales[l.torsion + 2 * j + 1] = rate;
         }
         if let Some(c) = l.current {
@@ -515,16 +403,16 @@ impl Plant {
         let l = &self.layout;
         let segment = self.segment_at(t, branch);
         let seg = &self.segments[segment];
-        let xi = self.speed * t;
+        let xi = self.wheelset.speed * t;
         let (h, dh, dk, kt) = match excitation {
             Excitation::Full => {
-                let (h, dh_dxi) = self.irregularity.eval(xi);
+                let (h, dh_dxi) = self.wheelset.irregularity.eval(xi);
                 let (dk, kt) = seg.stiffness_at(xi);
-                (h, self.speed * dh_dxi, dk, kt)
+                (h, self.wheelset.speed * dh_dxi, dk, kt)
             }
             Excitation::Frozen => {
                 // The direct sum: the equilibrium does not depend on a table.
-                let (h, _) = self.irregularity.eval_reference(xi);
+                let (h, _) = self.wheelset.irregularity.eval_reference(xi);
                 let (dk, kt) = seg.stiffness_at(xi);
                 (h, 0.0, dk, kt)
             }
@@ -532,23 +420,20 @@ impl Plant {
         };
         let mut zw = 0.0;
         let mut dzw = 0.0;
-        for (i, m) in self.vertical.iter().enumerate() {
+        for (i, m) in self.wheelset.vertical.iter().enumerate() {
             zw += m.participation * y[2 * i];
             dzw += m.participation * y[2 * i + 1];
         }
         let mut dphi = 0.0;
-        for (j, m) in self.torsional.iter().enumerate() {
+        for (j, m) in self.wheelset.torsional.iter().enumerate() {
             dphi += m.participation * y[l.torsion + 2 * j + 1];
         }
         let zt = y[l.track];
         let dzt = y[l.track + 1];
         let delta = zt + h - zw;
         let rate = dzt + dh - dzw;
-        let normal = self.contact.normal_force(delta, rate);
-        let eps = -self.radius * dphi / self.speed;
-        let creepage = self.eps0 + eps;
-        let creep = self.creep.force(creepage, normal.force);
-        let t_dyn = -creep.force + self.preload_force;
+        let normal = self.wheelset.contact.normal_force(delta, rate);
+        let contact = self.wheelset.contact_state(delta, normal, dphi);
         let current = l.current.map_or(0.0, |c| y[c]);
         let (device_damping, device_slope) = match &seg.device {
             Some(d) => d.damping(current),
@@ -556,7 +441,7 @@ impl Plant {
         };
         let f_act = device_damping * dzt;
         let track_acc =
-            (kt * self.z0 - normal.force - f_act - seg.damping * dzt - kt * zt) / seg.mass;
+            (kt * self.z0 - contact.normal.force - f_act - seg.damping * dzt - kt * zt) / seg.mass;
         let (demand, relax_time) = match (&seg.device, &self.control_law) {
             (Some(d), Some(law)) => {
                 let mut demand = law.demand(&ControlInput {
@@ -594,13 +479,8 @@ impl Plant {
             zt,
             dzt,
             dphi,
-            delta,
             rate,
-            normal,
-            eps,
-            creepage,
-            creep,
-            t_dyn,
+            contact,
             device_damping,
             device_slope,
             f_act,
@@ -615,8 +495,8 @@ impl Plant {
     #[inline]
     pub(crate) fn derivatives(&self, p: &Point, y: &[f64], dydt: &mut [f64]) {
         let l = &self.layout;
-        let contact_force = p.normal.force - self.load;
-        for (i, m) in self.vertical.iter().enumerate() {
+        let contact_force = p.contact.normal.force - self.wheelset.load;
+        for (i, m) in self.wheelset.vertical.iter().enumerate() {
             let (q, v) = (y[2 * i], y[2 * i + 1]);
             dydt[2 * i] = v;
             dydt[2 * i + 1] =
@@ -624,8 +504,8 @@ impl Plant {
         }
         dydt[l.track] = y[l.track + 1];
         dydt[l.track + 1] = p.track_acc;
-        let torque = -self.radius * p.t_dyn;
-        for (j, m) in self.torsional.iter().enumerate() {
+        let torque = -self.wheelset.radius * p.contact.t_dyn;
+        for (j, m) in self.wheelset.torsional.iter().enumerate() {
             let k = l.torsion + 2 * j;
             let (theta, omega) = (y[k], y[k + 1]);
             dydt[k] = omega;
@@ -659,10 +539,10 @@ impl Plant {
         let seg = &self.segments[p.segment];
         // dN/dx for the states N depends on, as (state, slope) pairs are
         // written out directly below: z_t, dz_t, and each q_i, dq_i.
-        let nd = p.normal.d_compression;
-        let nr = p.normal.d_rate;
+        let nd = p.contact.normal.d_compression;
+        let nr = p.contact.normal.d_rate;
         // Vertical modes.
-        for (i, m) in self.vertical.iter().enumerate() {
+        for (i, m) in self.wheelset.vertical.iter().enumerate() {
             let row = 2 * i + 1;
             set(2 * i, 2 * i + 1, 1.0);
             set(row, 2 * i, -m.stiffness / m.mass);
@@ -670,7 +550,7 @@ impl Plant {
             let c = m.participation / m.mass;
             set(row, l.track, c * nd);
             set(row, l.track + 1, c * nr);
-            for (k, mk) in self.vertical.iter().enumerate() {
+            for (k, mk) in self.wheelset.vertical.iter().enumerate() {
                 set(row, 2 * k, -c * mk.participation * nd);
                 set(row, 2 * k + 1, -c * mk.participation * nr);
             }
@@ -680,7 +560,7 @@ impl Plant {
         set(l.track, tr, 1.0);
         set(tr, l.track, (-nd - p.kt) / seg.mass);
         set(tr, tr, (-nr - p.device_damping - seg.damping) / seg.mass);
-        for (k, mk) in self.vertical.iter().enumerate() {
+        for (k, mk) in self.wheelset.vertical.iter().enumerate() {
             set(tr, 2 * k, mk.participation * nd / seg.mass);
             set(tr, 2 * k + 1, mk.participation * nr / seg.mass);
         }
@@ -688,26 +568,26 @@ impl Plant {
             set(tr, c, -p.device_slope * p.dzt / seg.mass);
         }
         // Torsional modes: T = -F(s, N) + F0, s = eps0 - r phi'/v.
-        let fs = p.creep.d_creepage;
-        let fn_ = p.creep.d_normal;
-        for (j, m) in self.torsional.iter().enumerate() {
+        let fs = p.contact.creep.d_creepage;
+        let fn_ = p.contact.creep.d_normal;
+        for (j, m) in self.wheelset.torsional.iter().enumerate() {
             let k = l.torsion + 2 * j;
             set(k, k + 1, 1.0);
             set(k + 1, k, -m.stiffness / m.mass);
             set(k + 1, k + 1, -m.damping / m.mass);
             // d(-p_j r T / J)/d omega_l = -(p_j r / J) F_s r p_l / v.
-            let c = m.participation * self.radius / m.mass;
-            for (jl, ml) in self.torsional.iter().enumerate() {
+            let c = m.participation * self.wheelset.radius / m.mass;
+            for (jl, ml) in self.wheelset.torsional.iter().enumerate() {
                 set(
                     k + 1,
                     l.torsion + 2 * jl + 1,
-                    -c * fs * self.radius * ml.participation / self.speed,
+                    -c * fs * self.wheelset.radius * ml.participation / self.wheelset.speed,
                 );
             }
             // d(-p_j r T / J)/dx = (p_j r / J) F_N dN/dx.
             set(k + 1, l.track, c * fn_ * nd);
             set(k + 1, l.track + 1, c * fn_ * nr);
-            for (kv, mv) in self.vertical.iter().enumerate() {
+            for (kv, mv) in self.wheelset.vertical.iter().enumerate() {
                 set(k + 1, 2 * kv, -c * fn_ * mv.participation * nd);
                 set(k + 1, 2 * kv + 1, -c * fn_ * mv.participation * nr);
             }
@@ -730,13 +610,7 @@ impl Plant {
     /// [`ModelError::Length`] for slices of the wrong length.
     pub fn outputs(&self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
         self.check_state(y)?;
-        if out.len() != self.output_names.len() {
-            return Err(ModelError::Length {
-                what: "output buffer",
-                expected: self.output_names.len(),
-                got: out.len(),
-            });
-        }
+        self.signals.check_output_buffer(out)?;
         let p = self.point(t, y, Branch::Right, Excitation::Full);
         let n = self.layout.dim;
         out[..n].copy_from_slice(y);
@@ -753,11 +627,11 @@ impl Plant {
     pub fn wear(&self, t: f64, y: &[f64]) -> WearPoint {
         let p = self.point(t, y, Branch::Right, Excitation::Full);
         WearPoint {
-            abrasion: -p.t_dyn * p.eps,
-            wear_number: p.creep.force * p.creepage,
-            creepage: p.eps,
-            normal_force: p.normal.force,
-            contact_lost: p.normal.lost,
+            abrasion: p.contact.abrasion_rate(),
+            wear_number: p.contact.wear_number(),
+            creepage: p.contact.eps,
+            normal_force: p.contact.normal.force,
+            contact_lost: p.contact.normal.lost,
         }
     }
 
@@ -805,12 +679,13 @@ impl Plant {
         // The residual holds velocities and accelerations; the static load
         // on the lightest mass is the acceleration scale it is judged by.
         let lightest = self
+            .wheelset
             .vertical
             .iter()
             .map(|m| m.mass)
             .chain(self.segments.iter().map(|s| s.mass))
             .fold(f64::INFINITY, f64::min);
-        let tolerance = EQUILIBRIUM_TOLERANCE * (1.0 + self.load / lightest);
+        let tolerance = EQUILIBRIUM_TOLERANCE * (1.0 + self.wheelset.load / lightest);
         if y.iter().all(|v| v.is_finite()) && residual <= tolerance {
             Ok(y)
         } else {
@@ -896,8 +771,8 @@ impl Plant {
     /// [`ModelError::OutOfRange`] for a range that is not finite and
     /// increasing, or too long to tabulate.
     pub fn with_excitation_range(mut self, xi_lo: f64, xi_hi: f64) -> Result<Self, ModelError> {
-        let irregularity = std::mem::replace(&mut self.irregularity, Irregularity::Smooth);
-        self.irregularity = irregularity.with_table(xi_lo, xi_hi)?;
+        let irregularity = std::mem::replace(&mut self.wheelset.irregularity, Irregularity::Smooth);
+        self.wheelset.irregularity = irregularity.with_table(xi_lo, xi_hi)?;
         Ok(self)
     }
 
@@ -923,8 +798,8 @@ impl Plant {
                 valid: "a range of at least one sample",
             });
         };
-        let xi_lo = samples.start as f64 * dt * self.speed;
-        let xi_hi = last as f64 * dt * self.speed;
+        let xi_lo = samples.start as f64 * dt * self.wheelset.speed;
+        let xi_hi = last as f64 * dt * self.wheelset.speed;
         self.clone()
             .with_excitation_range(xi_lo - TABLE_MARGIN, xi_hi + TABLE_MARGIN)
     }
@@ -956,7 +831,7 @@ impl Plant {
     /// [`spec`](Self::spec) keeps its original irregularity entry.
     #[must_use]
     pub fn with_irregularity(mut self, irregularity: Irregularity) -> Self {
-        self.irregularity = irregularity;
+        self.wheelset.irregularity = irregularity;
         self
     }
 }
@@ -976,15 +851,10 @@ pub struct WearPoint {
     pub contact_lost: bool,
 }
 
-fn find(names: &[String], name: &str, kind: &'static str) -> Result<usize, ModelError> {
-    names
-        .iter()
-        .position(|n| n == name)
-        .ok_or_else(|| ModelError::UnknownName {
-            kind,
-            name: name.to_string(),
-            known: names.join(", "),
-        })
+impl NamedSignals for Plant {
+    fn signal_names(&self) -> &SignalNames {
+        &self.signals
+    }
 }
 
 /// The right-hand side and Jacobian follow the

@@ -8,7 +8,9 @@ use railwear_model::flexible::{
     BeamSection, EndCondition, FlexiblePlant, FlexibleTrackParams, FlexibleTrackSpec, Foundation,
     MAX_DENSE_JACOBIAN_STATES, MassModel, SleeperDevice, WheelPlacement,
 };
-use railwear_model::{ControllerSpec, Device, DeviceSpec, IrregularitySpec, ModeSpec, presets};
+use railwear_model::{
+    ControllerSpec, Device, DeviceSpec, IrregularitySpec, ModeSpec, NamedSignals, presets,
+};
 use railwear_ode::{Integrator, IntegratorCore, OdeSystem, Options};
 use railwear_rk4::Rk4;
 

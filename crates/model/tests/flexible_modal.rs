@@ -13,7 +13,7 @@ use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrack, FlexibleTrackParams, FlexibleTrackSpec, FormulationSpec,
     MassModel, ModalBasis, SleeperDevice, WheelPlacement,
 };
-use railwear_model::{ControllerSpec, Device, DeviceSpec, ModelSpec, presets};
+use railwear_model::{ControllerSpec, Device, DeviceSpec, ModelSpec, NamedSignals, presets};
 use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, solve};
 
 /// TRACK.md's track, shortened to `bays` bays of `ne` elements.

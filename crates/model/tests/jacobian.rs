@@ -5,7 +5,8 @@
 
 use proptest::prelude::*;
 use railwear_model::{
-    ControllerSpec, CreepLawKind, DeviceSpec, ModeSpec, ModelSpec, NormalLaw, Plant, presets,
+    ControllerSpec, CreepLawKind, DeviceSpec, ModeSpec, ModelSpec, NamedSignals, NormalLaw, Plant,
+    presets,
 };
 use railwear_ode::OdeSystem;
 

@@ -9,7 +9,7 @@
 use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrackSpec, MassModel, SleeperDevice, WheelPlacement,
 };
-use railwear_model::{ControllerSpec, Device, DeviceSpec, Plant, presets};
+use railwear_model::{ControllerSpec, Device, DeviceSpec, NamedSignals, Plant, presets};
 use railwear_ode::{Branch, OdeSystem};
 
 /// States spread around the equilibrium (displacements of a few 0.1 mm,

@@ -3,7 +3,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 
 use railwear_model::{
-    ControllerSpec, DeviceSpec, ModelError, ModelSpec, NormalLaw, Plant, linearise, presets,
+    ControllerSpec, DeviceSpec, ModelError, ModelSpec, NamedSignals, NormalLaw, Plant, linearise,
+    presets,
 };
 use railwear_ode::OdeSystem;
 

@@ -3,7 +3,7 @@
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use railwear_methods::Method;
-use railwear_model::{ControllerSpec, Plant};
+use railwear_model::{ControllerSpec, NamedSignals, Plant};
 use railwear_ode::{Integrator, OdeSystem};
 use railwear_sim::{IntegratorSpec, Scenario};
 

@@ -19,7 +19,7 @@ use std::io::{BufWriter, Write};
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use railwear_model::Plant;
+use railwear_model::{NamedSignals, Plant};
 use railwear_sim::output::{CsvWriter, NpyWriter};
 use railwear_sim::{Scenario, SimError, run_plant};
 

@@ -17,7 +17,7 @@ use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrack, FormulationSpec, MAX_DENSE_JACOBIAN_STATES, MassModel,
     ReceptancePoint, WheelPlacement,
 };
-use railwear_model::{ModelError, Plant};
+use railwear_model::{ModelError, NamedSignals, Plant};
 use railwear_ode::{OdeSystem, solve};
 use serde::{Deserialize, Serialize};
 

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use railwear_model::measures::{Spectrum, WindowAccumulator, WindowStats};
-use railwear_model::{ModelError, Plant, table_chunks};
+use railwear_model::{ModelError, NamedSignals, Plant, table_chunks};
 use railwear_ode::{Statistics, solve};
 use serde::{Deserialize, Serialize};
 

@@ -61,14 +61,13 @@ use railwear_ode::{Branch, OdeSystem, RhsError, SparsityPattern};
 use super::assembly::FlexibleTrack;
 use super::modal::ModalBasis;
 use super::spec::FlexibleTrackParams;
-use crate::contact::{Contact, NormalForce};
-use crate::creep::{CreepForce, CreepLaw};
+use crate::contact::NormalForce;
 use crate::device::{ControlInput, ControlLaw, CurrentDemand, Device};
-use crate::error::{ModelError, positive};
+use crate::error::ModelError;
 use crate::irregularity::Irregularity;
-use crate::outputs::{DerivedOutput, flag};
+use crate::outputs::{DerivedOutput, NamedSignals, SignalNames, flag};
+use crate::rolling::{AtContact, ContactState, RollingWheelset, contact_outputs};
 use crate::spec::ModelSpec;
-use crate::wheelset::Mode;
 
 /// Largest state dimension for which the dense [`OdeSystem::jacobian`]
 /// (an `n x n` column-major matrix) is filled; above it the plant refuses
@@ -141,12 +140,8 @@ struct ContactPoint {
     h: f64,
     dh: f64,
     zw: f64,
-    delta: f64,
-    normal: NormalForce,
-    eps: f64,
-    creepage: f64,
-    creep: CreepForce,
-    t_dyn: f64,
+    /// Compression, normal and creep forces, creepages.
+    contact: ContactState,
 }
 
 /// The banded Cholesky factor `L` of an SPD matrix (`A = L L^T`), rows
@@ -209,6 +204,17 @@ impl BandCholesky {
 }
 
 /// The full FE wheelset/flexible-track plant (see the module documentation).
+///
+/// # Outputs
+/// Through [`NamedSignals`]: the states (`w[12]`, `dz_s[3]`, `z_w`,
+/// `i_act[3]`, ...; the modal formulation's `eta[k]`, `deta[k]`), then `T`
+/// \[N\], `eps` [-], `xi` \[m\] (distance run, `v t`), `x_w` \[m\], `h` \[m\],
+/// `dh` [m/s], `N` \[N\], `delta` \[m\], `T_c` \[N\], `s` [-], `w` \[N\]
+/// (abrasion rate `-T eps`), `W` [J/m] (wear number `-T_c s`), `w_c` \[m\]
+/// (rail deflection under the wheel), `dw_c` [m/s], `z_wheel` \[m\],
+/// `contact_loss` (1 when N = 0), then for each device `F_act[j]` \[N\],
+/// then `i_des[j]` \[A\], then `ddz_s[j]` [m/s^2] (its sensor: its
+/// sleeper's acceleration).
 #[derive(Debug, Clone)]
 pub struct FlexiblePlant {
     track: FlexibleTrack,
@@ -217,18 +223,9 @@ pub struct FlexiblePlant {
     modal: Option<Arc<ModalBasis>>,
     /// Track coordinates in the state: `n` nodal DOFs, or `m` modes.
     coords: usize,
-    speed: f64,
-    radius: f64,
-    load: f64,
+    wheelset: RollingWheelset,
     placement: WheelPlacement,
     w_p: f64,
-    vertical: Vec<Mode>,
-    torsional: Vec<Mode>,
-    contact: Contact,
-    creep: CreepLaw,
-    eps0: f64,
-    preload_force: f64,
-    irregularity: Irregularity,
     stiffness: Vec<f64>,
     damping: Vec<f64>,
     mass_model: MassModel,
@@ -239,33 +236,42 @@ pub struct FlexiblePlant {
     torsion0: usize,
     current0: usize,
     dim: usize,
-    state_names: Vec<String>,
-    output_names: Vec<String>,
-    output_units: Vec<&'static str>,
+    signals: SignalNames,
+    /// The derived outputs after the states, from [`derived_outputs`].
+    derived: Vec<DerivedOutput<ContactPoint>>,
     current_demands: Vec<f64>,
     control_law: Option<Arc<dyn ControlLaw>>,
 }
 
 /// The derived outputs after the states (before the per-device ones):
-/// name, unit and value at the contact point.
-const DERIVED_OUTPUTS: [DerivedOutput<ContactPoint>; 16] = [
-    DerivedOutput::new("T", "N", |p| p.t_dyn),
-    DerivedOutput::new("eps", "-", |p| p.eps),
-    DerivedOutput::new("xi", "m", |p| p.xi),
-    DerivedOutput::new("x_w", "m", |p| p.x_w),
-    DerivedOutput::new("h", "m", |p| p.h),
-    DerivedOutput::new("dh", "m/s", |p| p.dh),
-    DerivedOutput::new("N", "N", |p| p.normal.force),
-    DerivedOutput::new("delta", "m", |p| p.delta),
-    DerivedOutput::new("T_c", "N", |p| -p.creep.force),
-    DerivedOutput::new("s", "-", |p| p.creepage),
-    DerivedOutput::new("w", "N", |p| -p.t_dyn * p.eps),
-    DerivedOutput::new("W", "J/m", |p| p.creep.force * p.creepage),
-    DerivedOutput::new("w_c", "m", |p| p.w_c),
-    DerivedOutput::new("dw_c", "m/s", |p| p.dw_c),
-    DerivedOutput::new("z_wheel", "m", |p| p.zw),
-    DerivedOutput::new("contact_loss", "-", |p| flag(p.normal.lost)),
-];
+/// name, unit and value at the contact point, the contact's block (`N` to
+/// `W`) shared with the lumped plant.
+fn derived_outputs() -> Vec<DerivedOutput<ContactPoint>> {
+    let head = [
+        DerivedOutput::new("T", "N", |p: &ContactPoint| p.contact.t_dyn),
+        DerivedOutput::new("eps", "-", |p| p.contact.eps),
+        DerivedOutput::new("xi", "m", |p| p.xi),
+        DerivedOutput::new("x_w", "m", |p| p.x_w),
+        DerivedOutput::new("h", "m", |p| p.h),
+        DerivedOutput::new("dh", "m/s", |p| p.dh),
+    ];
+    let tail = [
+        DerivedOutput::new("w_c", "m", |p: &ContactPoint| p.w_c),
+        DerivedOutput::new("dw_c", "m/s", |p| p.dw_c),
+        DerivedOutput::new("z_wheel", "m", |p| p.zw),
+        DerivedOutput::new("contact_loss", "-", |p| flag(p.contact.normal.lost)),
+    ];
+    head.into_iter()
+        .chain(contact_outputs())
+        .chain(tail)
+        .collect()
+}
+
+impl AtContact for ContactPoint {
+    fn contact_state(&self) -> &ContactState {
+        &self.contact
+    }
+}
 
 /// The per-device outputs after the derived ones, each a block of one
 /// value per device: name, unit and the index of the value in the
@@ -355,39 +361,8 @@ impl FlexiblePlant {
         mass_model: MassModel,
         basis: Option<Basis>,
     ) -> Result<Self, ModelError> {
-        let speed = positive("speed", spec.speed)?;
-        let radius = positive("wheelset.radius", spec.wheelset.radius)?;
-        let load = positive("wheelset.load", spec.wheelset.load)?;
-        for (key, list) in [
-            ("wheelset.vertical", &spec.wheelset.vertical),
-            ("wheelset.torsional", &spec.wheelset.torsional),
-        ] {
-            if list.is_empty() {
-                return Err(ModelError::Empty {
-                    key: key.into(),
-                    hint: "give at least one mode",
-                });
-            }
-        }
-        let vertical = spec
-            .wheelset
-            .vertical
-            .iter()
-            .enumerate()
-            .map(|(i, m)| Mode::new(m, &format!("wheelset.vertical[{i}]")))
-            .collect::<Result<Vec<_>, _>>()?;
-        let torsional = spec
-            .wheelset
-            .torsional
-            .iter()
-            .enumerate()
-            .map(|(i, m)| Mode::new(m, &format!("wheelset.torsional[{i}]")))
-            .collect::<Result<Vec<_>, _>>()?;
-        let contact = Contact::new(&spec.contact, load)?;
-        let creep = CreepLaw::new(&spec.creep, speed)?;
-        let eps0 = creep.steady_creepage(spec.creep.preload_ratio, load)?;
-        let preload_force = creep.force(eps0, load).force;
-        let irregularity = Irregularity::new(&spec.irregularity)?;
+        let wheelset = RollingWheelset::new(spec)?;
+        let load = wheelset.load;
         let track = FlexibleTrack::new(track)?;
         let length = track.length();
         for (key, x) in [
@@ -467,8 +442,8 @@ impl FlexiblePlant {
                 })
             })
             .collect();
-        let nv = vertical.len();
-        let nt = torsional.len();
+        let nv = wheelset.vertical.len();
+        let nt = wheelset.torsional.len();
         let wheel0 = 2 * coords;
         let torsion0 = wheel0 + 2 * nv;
         let current0 = torsion0 + 2 * nt;
@@ -492,36 +467,17 @@ impl FlexiblePlant {
                 }));
             }
         }
-        for m in &vertical {
-            state_names.push(format!("z_{}", m.name));
-            state_names.push(format!("dz_{}", m.name));
-            output_units.extend(["m", "m/s"]);
-        }
-        for m in &torsional {
-            state_names.push(m.name.clone());
-            state_names.push(format!("d{}", m.name));
-            output_units.extend(["rad", "rad/s"]);
-        }
+        wheelset.push_vertical_states(&mut state_names, &mut output_units);
+        wheelset.push_torsional_states(&mut state_names, &mut output_units);
         for d in &devices {
             state_names.push(format!("i_act[{}]", d.sleeper));
             output_units.push("A");
         }
-        let mut seen = std::collections::BTreeSet::new();
-        for name in &state_names {
-            if !seen.insert(name.as_str()) || DERIVED_OUTPUTS.iter().any(|o| o.name == name) {
-                return Err(ModelError::Conflict {
-                    key: format!("state `{name}`"),
-                    reason: "mode names must give unique state names that differ from the output names",
-                });
-            }
-        }
-        let mut output_names = state_names.clone();
-        output_names.extend(DERIVED_OUTPUTS.iter().map(|o| o.name.to_string()));
-        output_units.extend(DERIVED_OUTPUTS.iter().map(|o| o.unit));
+        let derived = derived_outputs();
+        let mut signals = SignalNames::new(state_names, output_units, &derived)?;
         for (name, unit, _) in DEVICE_OUTPUTS {
             for d in &devices {
-                output_names.push(format!("{name}[{}]", d.sleeper));
-                output_units.push(unit);
+                signals.push_output(format!("{name}[{}]", d.sleeper), unit);
             }
         }
         let current_demands = vec![0.0; devices.len()];
@@ -530,18 +486,9 @@ impl FlexiblePlant {
             n,
             modal,
             coords,
-            speed,
-            radius,
-            load,
+            wheelset,
             placement,
             w_p,
-            vertical,
-            torsional,
-            contact,
-            creep,
-            eps0,
-            preload_force,
-            irregularity,
             stiffness,
             damping,
             mass_model,
@@ -552,9 +499,8 @@ impl FlexiblePlant {
             torsion0,
             current0,
             dim,
-            state_names,
-            output_names,
-            output_units,
+            signals,
+            derived,
             current_demands,
             control_law: None,
         })
@@ -570,8 +516,8 @@ impl FlexiblePlant {
     /// # Errors
     /// [`ModelError::OutOfRange`] for a range that is empty or not finite.
     pub fn with_excitation_range(mut self, xi_lo: f64, xi_hi: f64) -> Result<Self, ModelError> {
-        let irregularity = std::mem::replace(&mut self.irregularity, Irregularity::Smooth);
-        self.irregularity = irregularity.with_table(xi_lo, xi_hi)?;
+        let irregularity = std::mem::replace(&mut self.wheelset.irregularity, Irregularity::Smooth);
+        self.wheelset.irregularity = irregularity.with_table(xi_lo, xi_hi)?;
         Ok(self)
     }
 
@@ -608,7 +554,7 @@ impl FlexiblePlant {
     /// [`Plant::with_irregularity`](crate::Plant::with_irregularity) does).
     #[must_use]
     pub fn with_irregularity(mut self, irregularity: Irregularity) -> Self {
-        self.irregularity = irregularity;
+        self.wheelset.irregularity = irregularity;
         self
     }
 
@@ -660,13 +606,13 @@ impl FlexiblePlant {
     /// Vehicle speed v [m/s].
     #[must_use]
     pub fn speed(&self) -> f64 {
-        self.speed
+        self.wheelset.speed
     }
 
     /// Static wheel load P \[N\].
     #[must_use]
     pub fn load(&self) -> f64 {
-        self.load
+        self.wheelset.load
     }
 
     /// The wheel's start and reference positions.
@@ -685,48 +631,7 @@ impl FlexiblePlant {
     /// The wheel position `x_w = x_0 + v t` \[m\] at time `t` \[s\].
     #[must_use]
     pub fn wheel_position(&self, t: f64) -> f64 {
-        self.placement.start + self.speed * t
-    }
-
-    /// State names in state-vector order (`w[12]`, `dz_s[3]`, `z_w`, `i_act[3]`, ...).
-    #[must_use]
-    pub fn state_names(&self) -> &[String] {
-        &self.state_names
-    }
-
-    /// Output names: the states, then `T` \[N\], `eps` [-], `xi` \[m\] (distance
-    /// run, `v t`), `x_w` \[m\], `h` \[m\], `dh` [m/s], `N` \[N\], `delta` \[m\],
-    /// `T_c` \[N\], `s` [-], `w` \[N\] (abrasion rate `-T eps`), `W` [J/m]
-    /// (wear number `-T_c s`), `w_c` \[m\] (rail deflection under the
-    /// wheel), `dw_c` [m/s], `z_wheel` \[m\], `contact_loss` (1 when N = 0),
-    /// then for each device `F_act[j]` \[N\], then `i_des[j]` \[A\], then
-    /// `ddz_s[j]` [m/s^2] (its sensor: its sleeper's acceleration).
-    #[must_use]
-    pub fn output_names(&self) -> &[String] {
-        &self.output_names
-    }
-
-    /// The SI unit of each output, in the order of
-    /// [`output_names`](Self::output_names) (`-` for ratios and flags).
-    #[must_use]
-    pub fn output_units(&self) -> &[&'static str] {
-        &self.output_units
-    }
-
-    /// Index of a state by name.
-    ///
-    /// # Errors
-    /// [`ModelError::UnknownName`] listing the states.
-    pub fn state_index(&self, name: &str) -> Result<usize, ModelError> {
-        find(&self.state_names, name, "state")
-    }
-
-    /// Index of an output by name.
-    ///
-    /// # Errors
-    /// [`ModelError::UnknownName`] listing the outputs.
-    pub fn output_index(&self, name: &str) -> Result<usize, ModelError> {
-        find(&self.output_names, name, "output")
+        self.placement.start + self.wheelset.speed * t
     }
 
     /// The sleepers that carry a device, in the order of their states.
@@ -769,7 +674,7 @@ impl FlexiblePlant {
     pub fn stop_times(&self, t0: f64, t_end: f64) -> Vec<f64> {
         let nodes = self.track.element_count() + 1;
         (0..nodes)
-            .map(|i| (self.track.node_position(i) - self.placement.start) / self.speed)
+            .map(|i| (self.track.node_position(i) - self.placement.start) / self.wheelset.speed)
             .filter(|&t| t > t0 && t <= t_end)
             .collect()
     }
@@ -811,24 +716,24 @@ impl FlexiblePlant {
             if let Some(k) = dofs[a] {
                 let (qk, uk) = (self.at_dof(q, k), self.at_dof(u, k));
                 w_c += shape[a] * qk;
-                dw_c += shape[a] * uk + self.speed * slope[a] * qk;
+                dw_c += shape[a] * uk + self.wheelset.speed * slope[a] * qk;
                 rail_velocity += shape[a] * uk;
             }
         }
-        let xi = self.speed * t;
+        let xi = self.wheelset.speed * t;
         let (h, dh) = if frozen {
-            (self.irregularity.eval_reference(xi).0, 0.0)
+            (self.wheelset.irregularity.eval_reference(xi).0, 0.0)
         } else {
-            let (h, dh) = self.irregularity.eval(xi);
-            (h, self.speed * dh)
+            let (h, dh) = self.wheelset.irregularity.eval(xi);
+            (h, self.wheelset.speed * dh)
         };
         let (mut zw, mut dzw) = (0.0, 0.0);
-        for (i, m) in self.vertical.iter().enumerate() {
+        for (i, m) in self.wheelset.vertical.iter().enumerate() {
             zw += m.participation * y[self.wheel0 + 2 * i];
             dzw += m.participation * y[self.wheel0 + 2 * i + 1];
         }
         let mut dphi = 0.0;
-        for (j, m) in self.torsional.iter().enumerate() {
+        for (j, m) in self.wheelset.torsional.iter().enumerate() {
             dphi += m.participation * y[self.torsion0 + 2 * j + 1];
         }
         let rate = dw_c + dh - dzw;
@@ -840,15 +745,14 @@ impl FlexiblePlant {
             self.corrected_normal_force(w_c - self.w_p + h - zw, rate, residual, w_c)
         } else {
             (
-                self.contact.normal_force(w_c - self.w_p + h - zw, rate),
+                self.wheelset
+                    .contact
+                    .normal_force(w_c - self.w_p + h - zw, rate),
                 w_c,
             )
         };
         let delta = w_c - self.w_p + h - zw;
-        let eps = -self.radius * dphi / self.speed;
-        let creepage = self.eps0 + eps;
-        let creep = self.creep.force(creepage, normal.force);
-        let t_dyn = -creep.force + self.preload_force;
+        let contact = self.wheelset.contact_state(delta, normal, dphi);
         Ok(ContactPoint {
             x_w: self.wheel_position(t),
             xi,
@@ -861,12 +765,7 @@ impl FlexiblePlant {
             h,
             dh,
             zw,
-            delta,
-            normal,
-            eps,
-            creepage,
-            creep,
-            t_dyn,
+            contact,
         })
     }
 
@@ -884,8 +783,9 @@ impl FlexiblePlant {
         residual: f64,
         w_modal: f64,
     ) -> (NormalForce, f64) {
-        let mut force = self.contact.normal_force(delta_modal, rate).force;
+        let mut force = self.wheelset.contact.normal_force(delta_modal, rate).force;
         let mut normal = self
+            .wheelset
             .contact
             .normal_force(delta_modal - residual * force, rate);
         for _ in 0..50 {
@@ -893,9 +793,10 @@ impl FlexiblePlant {
             let step = f / (1.0 + residual * normal.d_compression);
             force = (force - step).max(0.0);
             normal = self
+                .wheelset
                 .contact
                 .normal_force(delta_modal - residual * force, rate);
-            if (force - normal.force).abs() <= 1e-13 * self.load {
+            if (force - normal.force).abs() <= 1e-13 * self.wheelset.load {
                 break;
             }
         }
@@ -961,16 +862,16 @@ impl FlexiblePlant {
             Some(basis) => self.modal_accelerations(basis, &p, y, q, u, g),
         }
         // Wheelset and torsion as in the lumped plant.
-        let contact_force = p.normal.force - self.load;
-        for (i, m) in self.vertical.iter().enumerate() {
+        let contact_force = p.contact.normal.force - self.wheelset.load;
+        for (i, m) in self.wheelset.vertical.iter().enumerate() {
             let k = self.wheel0 + 2 * i;
             let (z, v) = (y[k], y[k + 1]);
             dydt[k] = v;
             dydt[k + 1] =
                 (m.participation * contact_force - m.damping * v - m.stiffness * z) / m.mass;
         }
-        let torque = -self.radius * p.t_dyn;
-        for (j, m) in self.torsional.iter().enumerate() {
+        let torque = -self.wheelset.radius * p.contact.t_dyn;
+        for (j, m) in self.wheelset.torsional.iter().enumerate() {
             let k = self.torsion0 + 2 * j;
             let (theta, omega) = (y[k], y[k + 1]);
             dydt[k] = omega;
@@ -1017,7 +918,7 @@ impl FlexiblePlant {
         }
         for a in 0..4 {
             if let Some(k) = p.dofs[a] {
-                g[k] -= p.normal.force * p.shape[a];
+                g[k] -= p.contact.normal.force * p.shape[a];
             }
         }
         for (j, d) in self.devices.iter().enumerate() {
@@ -1053,7 +954,7 @@ impl FlexiblePlant {
         }
         for a in 0..4 {
             if let Some(k) = p.dofs[a] {
-                let f = -p.normal.force * p.shape[a];
+                let f = -p.contact.normal.force * p.shape[a];
                 g.iter_mut()
                     .zip(basis.shape_row(k))
                     .for_each(|(v, phi)| *v += f * phi);
@@ -1094,16 +995,19 @@ impl FlexiblePlant {
             }
         }
         // dN/dy as (column, value) pairs.
-        let nd = p.normal.d_compression;
-        let nr = p.normal.d_rate;
-        let mut dn: Vec<(usize, f64)> = Vec::with_capacity(8 + 2 * self.vertical.len());
+        let nd = p.contact.normal.d_compression;
+        let nr = p.contact.normal.d_rate;
+        let mut dn: Vec<(usize, f64)> = Vec::with_capacity(8 + 2 * self.wheelset.vertical.len());
         for b in 0..4 {
             if let Some(c) = p.dofs[b] {
-                dn.push((qo + c, nd * p.shape[b] + nr * self.speed * p.slope[b]));
+                dn.push((
+                    qo + c,
+                    nd * p.shape[b] + nr * self.wheelset.speed * p.slope[b],
+                ));
                 dn.push((uo + c, nr * p.shape[b]));
             }
         }
-        for (k, m) in self.vertical.iter().enumerate() {
+        for (k, m) in self.wheelset.vertical.iter().enumerate() {
             dn.push((self.wheel0 + 2 * k, -m.participation * nd));
             dn.push((self.wheel0 + 2 * k + 1, -m.participation * nr));
         }
@@ -1124,7 +1028,7 @@ impl FlexiblePlant {
                 -slope * y[uo + d.dof] * inv[d.dof],
             );
         }
-        for (i, m) in self.vertical.iter().enumerate() {
+        for (i, m) in self.wheelset.vertical.iter().enumerate() {
             let k = self.wheel0 + 2 * i;
             emit(k, k + 1, 1.0);
             emit(k + 1, k, -m.stiffness / m.mass);
@@ -1134,19 +1038,19 @@ impl FlexiblePlant {
                 emit(k + 1, col, c * v);
             }
         }
-        let fs = p.creep.d_creepage;
-        let fn_ = p.creep.d_normal;
-        for (j, m) in self.torsional.iter().enumerate() {
+        let fs = p.contact.creep.d_creepage;
+        let fn_ = p.contact.creep.d_normal;
+        for (j, m) in self.wheelset.torsional.iter().enumerate() {
             let k = self.torsion0 + 2 * j;
             emit(k, k + 1, 1.0);
             emit(k + 1, k, -m.stiffness / m.mass);
             emit(k + 1, k + 1, -m.damping / m.mass);
-            let c = m.participation * self.radius / m.mass;
-            for (jl, ml) in self.torsional.iter().enumerate() {
+            let c = m.participation * self.wheelset.radius / m.mass;
+            for (jl, ml) in self.wheelset.torsional.iter().enumerate() {
                 emit(
                     k + 1,
                     self.torsion0 + 2 * jl + 1,
-                    -c * fs * self.radius * ml.participation / self.speed,
+                    -c * fs * self.wheelset.radius * ml.participation / self.wheelset.speed,
                 );
             }
             for &(col, v) in &dn {
@@ -1204,12 +1108,14 @@ impl FlexiblePlant {
             }
             Some(b) => modal_static(b, &self.track, x0)?,
         };
-        let h = self.irregularity.eval_reference(0.0).0;
+        let h = self.wheelset.irregularity.eval_reference(0.0).0;
         let free = self
+            .wheelset
             .vertical
             .iter()
             .position(|m| m.stiffness <= 0.0 && m.participation != 0.0);
         let compliance: f64 = self
+            .wheelset
             .vertical
             .iter()
             .filter(|m| m.stiffness > 0.0)
@@ -1219,25 +1125,26 @@ impl FlexiblePlant {
         let force = if let Some(i) = free {
             // A free mode (no stiffness to the vehicle): the wheel settles
             // where N = P, the compression of the static load.
-            let m = &self.vertical[i];
-            y[self.wheel0 + 2 * i] = (self.load * w1 - self.w_p + h) / m.participation;
-            self.load
+            let m = &self.wheelset.vertical[i];
+            y[self.wheel0 + 2 * i] = (self.wheelset.load * w1 - self.w_p + h) / m.participation;
+            self.wheelset.load
         } else {
-            let mut force = self.load;
+            let mut force = self.wheelset.load;
             for _ in 0..50 {
-                let delta = force * w1 - self.w_p + h - (force - self.load) * compliance;
-                let nf = self.contact.normal_force(delta, 0.0);
+                let delta = force * w1 - self.w_p + h - (force - self.wheelset.load) * compliance;
+                let nf = self.wheelset.contact.normal_force(delta, 0.0);
                 let r = nf.force - force;
                 let dr = nf.d_compression * (w1 - compliance) - 1.0;
                 let step = r / dr;
                 force = (force - step).max(0.0);
-                if step.abs() <= 1e-14 * self.load {
+                if step.abs() <= 1e-14 * self.wheelset.load {
                     break;
                 }
             }
-            for (i, m) in self.vertical.iter().enumerate() {
+            for (i, m) in self.wheelset.vertical.iter().enumerate() {
                 if m.stiffness > 0.0 {
-                    y[self.wheel0 + 2 * i] = m.participation * (force - self.load) / m.stiffness;
+                    y[self.wheel0 + 2 * i] =
+                        m.participation * (force - self.wheelset.load) / m.stiffness;
                 }
             }
             force
@@ -1245,9 +1152,9 @@ impl FlexiblePlant {
         for (k, v) in unit.iter().enumerate() {
             y[k] = force * v;
         }
-        let creep = self.creep.force(self.eps0, force);
-        let torque = -self.radius * (-creep.force + self.preload_force);
-        for (j, m) in self.torsional.iter().enumerate() {
+        let creep = self.wheelset.creep.force(self.wheelset.eps0, force);
+        let torque = -self.wheelset.radius * (-creep.force + self.wheelset.preload_force);
+        for (j, m) in self.wheelset.torsional.iter().enumerate() {
             if m.stiffness > 0.0 {
                 y[self.torsion0 + 2 * j] = m.participation * torque / m.stiffness;
             }
@@ -1297,13 +1204,7 @@ impl FlexiblePlant {
                 got: y.len(),
             });
         }
-        if out.len() != self.output_names.len() {
-            return Err(ModelError::Length {
-                what: "output buffer",
-                expected: self.output_names.len(),
-                got: out.len(),
-            });
-        }
+        self.signals.check_output_buffer(out)?;
         let mut dydt = vec![0.0; self.dim];
         let mut extra = Vec::with_capacity(self.devices.len());
         let p = self
@@ -1311,8 +1212,8 @@ impl FlexiblePlant {
             .map_err(|_| self.off_rail(t))?;
         let (states, rest) = out.split_at_mut(self.dim);
         states.copy_from_slice(y);
-        let (derived, per_device) = rest.split_at_mut(DERIVED_OUTPUTS.len());
-        for (o, output) in derived.iter_mut().zip(&DERIVED_OUTPUTS) {
+        let (derived, per_device) = rest.split_at_mut(self.derived.len());
+        for (o, output) in derived.iter_mut().zip(&self.derived) {
             *o = (output.value)(&p);
         }
         for (block, (_, _, k)) in per_device
@@ -1375,18 +1276,12 @@ impl FlexiblePlant {
                 }
             }
         }
-        for i in 0..self.vertical.len() {
+        for i in 0..self.wheelset.vertical.len() {
             scales[self.wheel0 + 2 * i] = z;
             scales[self.wheel0 + 2 * i + 1] = z * omega;
         }
-        let eps = if self.eps0 > 0.0 {
-            self.eps0
-        } else {
-            self.load / self.creep.f11()
-        };
-        let rate = eps * self.speed / self.radius;
-        for (j, m) in self.torsional.iter().enumerate() {
-            scales[self.torsion0 + 2 * j] = rate / (two_pi * m.frequency());
+        for (j, (angle, rate)) in self.wheelset.torsional_scales().enumerate() {
+            scales[self.torsion0 + 2 * j] = angle;
             scales[self.torsion0 + 2 * j + 1] = rate;
         }
         for (j, d) in self.devices.iter().enumerate() {
@@ -1437,7 +1332,7 @@ impl FlexiblePlant {
             kinetic,
             strain,
             dissipation,
-            contact: -p.normal.force * p.rail_velocity,
+            contact: -p.contact.normal.force * p.rail_velocity,
             devices,
         })
     }
@@ -1592,19 +1487,10 @@ fn modal_deflection(
     Ok((w, basis.residual_compliance(loc.element, &shape)))
 }
 
-fn find(names: &[String], name: &str, kind: &'static str) -> Result<usize, ModelError> {
-    names
-        .iter()
-        .position(|n| n == name)
-        .ok_or_else(|| ModelError::UnknownName {
-            kind,
-            name: name.to_string(),
-            known: if names.len() > 40 {
-                format!("{}, ... ({} in all)", names[..40].join(", "), names.len())
-            } else {
-                names.join(", ")
-            },
-        })
+impl NamedSignals for FlexiblePlant {
+    fn signal_names(&self) -> &SignalNames {
+        &self.signals
+    }
 }
 
 impl OdeSystem for FlexiblePlant {
