@@ -233,32 +233,52 @@ fn main() {
             g
         };
         let title = name.to_uppercase().replace("PAPER-", "");
+        let level = || vec![(fixed, "horizontal: the fixed cost of a run".into())];
         let panels = [
-            Panel {
-                title: format!("{title}: window max of |w|"),
-                x_label: "relative error of the window max of |w|".into(),
-                y_label: "CPU time per run [s]".into(),
-                series: panels_max,
-                guides: guides(0),
-                levels: vec![(fixed, "horizontal: the fixed cost of a run".into())],
-            },
-            Panel {
-                title: format!("{title}: window mean of |w|"),
-                x_label: "relative error of the window mean of |w|".into(),
-                y_label: "CPU time per run [s]".into(),
-                series: panels_mean,
-                guides: guides(1),
-                levels: vec![(fixed, "horizontal: the fixed cost of a run".into())],
-            },
+            error_panel(&title, "max", panels_max, guides(0), level()),
+            error_panel(&title, "mean", panels_mean, guides(1), level()),
         ];
-        let png = dir.join(format!("work_precision_{tag}.png"));
-        match log_log(&png, &panels, 1500, 620) {
-            Ok(()) => eprintln!("{name}: wrote {}", png.display()),
-            Err(e) => eprintln!("{name}: no plot: {e}"),
-        }
+        plot(
+            name,
+            &dir.join(format!("work_precision_{tag}.png")),
+            &panels,
+        );
     }
-    let path = dir.join("work_precision.csv");
-    std::fs::write(&path, csv).expect("the CSV can be written");
+    write_table(&dir.join("work_precision.csv"), &csv);
+}
+
+/// A panel of CPU time per run against the relative error of the window
+/// `what` ("max" or "mean") of |w|, with vertical `guides` and horizontal
+/// `levels`.
+fn error_panel(
+    title: &str,
+    what: &str,
+    series: Vec<Series>,
+    guides: Vec<(f64, String)>,
+    levels: Vec<(f64, String)>,
+) -> Panel {
+    Panel {
+        title: format!("{title}: window {what} of |w|"),
+        x_label: format!("relative error of the window {what} of |w|"),
+        y_label: "CPU time per run [s]".into(),
+        series,
+        guides,
+        levels,
+    }
+}
+
+/// The figure `png` of `panels` (saying so, or why not: a bench still
+/// writes its table when the plot fails).
+fn plot(name: &str, png: &std::path::Path, panels: &[Panel]) {
+    match log_log(png, panels, 1500, 620) {
+        Ok(()) => eprintln!("{name}: wrote {}", png.display()),
+        Err(e) => eprintln!("{name}: no plot: {e}"),
+    }
+}
+
+/// The CSV table `csv` at `path`.
+fn write_table(path: &std::path::Path, csv: &str) {
+    std::fs::write(path, csv).expect("the CSV can be written");
     eprintln!("wrote {}", path.display());
 }
 
@@ -427,30 +447,15 @@ fn flexible(quick: bool) {
         });
     }
     let guides = || vec![(1e-5, "vertical: 1e-5, the flexible_e4 target".to_string())];
+    let level = || vec![(0.14, "horizontal: real time (0.14 s)".into())];
     let panels = [
-        Panel {
-            title: "flexible-f2: window max of |w|".into(),
-            x_label: "relative error of the window max of |w|".into(),
-            y_label: "CPU time per run [s]".into(),
-            series: series_max,
-            guides: guides(),
-            levels: vec![(0.14, "horizontal: real time (0.14 s)".into())],
-        },
-        Panel {
-            title: "flexible-f2: window mean of |w|".into(),
-            x_label: "relative error of the window mean of |w|".into(),
-            y_label: "CPU time per run [s]".into(),
-            series: series_mean,
-            guides: guides(),
-            levels: vec![(0.14, "horizontal: real time (0.14 s)".into())],
-        },
+        error_panel("flexible-f2", "max", series_max, guides(), level()),
+        error_panel("flexible-f2", "mean", series_mean, guides(), level()),
     ];
-    let png = dir.join("work_precision_flexible.png");
-    match log_log(&png, &panels, 1500, 620) {
-        Ok(()) => eprintln!("flexible-f2: wrote {}", png.display()),
-        Err(e) => eprintln!("flexible-f2: no plot: {e}"),
-    }
-    let path = dir.join("work_precision_flexible.csv");
-    std::fs::write(&path, csv).expect("the CSV can be written");
-    eprintln!("wrote {}", path.display());
+    plot(
+        "flexible-f2",
+        &dir.join("work_precision_flexible.png"),
+        &panels,
+    );
+    write_table(&dir.join("work_precision_flexible.csv"), &csv);
 }

@@ -159,11 +159,11 @@ impl OdeSystem for TwoDofLinear {
     fn dim(&self) -> usize {
         4
     }
-    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
-        self.system.rhs(t, y, dydt)
-    }
     fn has_jacobian(&self) -> bool {
         true
+    }
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        self.system.rhs(t, y, dydt)
     }
     fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) -> Result<(), RhsError> {
         self.system.jacobian(t, y, jac)

@@ -23,18 +23,18 @@
 //! ([`FlexiblePlant::modal_on`]); a passage assembles the sparse track and
 //! integrates.
 
-use std::path::Path;
 use std::sync::Arc;
 
 use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrack, FlexibleTrackParams, FormulationSpec, MassModel, ModalBasis,
     WheelPlacement,
 };
-use railwear_model::{Irregularity, ModelError, ModelSpec, NamedSignals, Profile};
-use railwear_ode::solve;
+use railwear_model::{ModelError, ModelSpec};
 
 use crate::error::GrowthError;
-use crate::runner::{Passage, PassageRecord, PassageRecorder, PassageRunner};
+use crate::runner::{
+    Passage, PassageRecord, PassageRunner, PassageSpan, measured_irregularity, run_passage,
+};
 use crate::spec::PassageIntegrator;
 
 /// Bays the passage keeps from each clamped end (the reflections of the
@@ -156,72 +156,38 @@ impl PassageRunner for FlexibleRunner {
             }
             .into());
         }
-        let spline = Profile::new(
-            xs.clone(),
-            profile.values.clone(),
-            Path::new("<growth profile>"),
-        )?;
         let plant = self
             .plant_at(passage.speed, passage.load)?
-            .with_irregularity(Irregularity::Measured {
-                profile: spline,
-                scale: 1.0,
-            });
+            .with_irregularity(measured_irregularity(&xs, profile)?);
         let v = plant.speed();
         let t_end = xs[n - 1] / v;
         let period = self.params.sleeper_spacing;
         let probe = (self.run_in - period.min(self.run_in)) / v;
-        let scales = plant.state_scales();
-        let mut integrator = self
-            .integrator
-            .method
-            .build::<FlexiblePlant>(self.integrator.options(&scales));
-        let fail = |source| GrowthError::Passage {
-            speed: passage.speed,
-            load: passage.load,
-            source,
+        let span = PassageSpan {
+            speed: v,
+            t0: 0.0,
+            probe,
+            stops: plant
+                .stop_times(0.0, t_end)
+                .into_iter()
+                .filter(|&t| t < t_end * (1.0 - 1e-12))
+                .collect(),
+            samples: xs.iter().map(|x| x / v).collect(),
+            x_origin: x_start,
         };
-        let stops: Vec<f64> = plant
-            .stop_times(0.0, t_end)
-            .into_iter()
-            .filter(|&t| t < t_end * (1.0 - 1e-12))
-            .collect();
-        integrator.set_stop_times(&stops).map_err(fail)?;
-        let y0 = plant.equilibrium()?;
-        integrator.init(&plant, 0.0, &y0).map_err(fail)?;
-        let has_probe = probe > 0.0;
-        let mut times = Vec::with_capacity(n + 1);
-        if has_probe {
-            times.push(probe);
-        }
-        times.extend(xs.iter().map(|x| x / v));
         // The run-in residual over the wheelset's states only: the track's
         // (nodal or modal) states follow the moving wheel along the rail and
         // are not periodic in a sleeper bay.
-        let mut recorder = PassageRecorder::new(
-            |name| plant.output_index(name),
-            plant.output_names().len(),
-            n,
-            has_probe,
-            &scales,
+        run_passage(
+            &plant,
+            &self.integrator,
+            passage,
+            &span,
+            &plant.equilibrium()?,
+            &plant.state_scales(),
             2 * plant.track_coordinates(),
-        )?;
-        solve(&mut *integrator, &plant, &times, |t, y| {
-            recorder.observe(
-                t,
-                y,
-                |t, y, out| plant.outputs(t, y, out),
-                || GrowthError::Diverged {
-                    speed: passage.speed,
-                    x: x_start + v * t,
-                },
-            )
-        })
-        .map_err(|e| match e {
-            GrowthError::Passage { source, .. } => fail(source),
-            other => other,
-        })?;
-        Ok(recorder.finish())
+            |t, y, out| plant.outputs(t, y, out),
+        )
     }
 }
 

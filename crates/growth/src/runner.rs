@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use railwear_model::{Irregularity, ModelSpec, NamedSignals, Plant, Profile};
-use railwear_ode::solve;
+use railwear_model::{Irregularity, ModelError, ModelSpec, NamedSignals, Plant, Profile};
+use railwear_ode::{OdeSystem, solve};
 
 use crate::error::GrowthError;
 use crate::spec::PassageIntegrator;
@@ -142,15 +142,7 @@ impl PassageRunner for LumpedRunner {
         let n = profile.values.len();
         let spec = self.model_at(passage.speed, passage.load);
         let xs: Vec<f64> = (0..n).map(|i| profile.x(i)).collect();
-        let spline = Profile::new(
-            xs.clone(),
-            profile.values.clone(),
-            Path::new("<growth profile>"),
-        )?;
-        let plant = Plant::new(&spec)?.with_irregularity(Irregularity::Measured {
-            profile: spline,
-            scale: 1.0,
-        });
+        let plant = Plant::new(&spec)?.with_irregularity(measured_irregularity(&xs, profile)?);
         let v = plant.speed();
         let x_start = profile.start - self.run_in;
         let t0 = x_start / v;
@@ -165,51 +157,117 @@ impl PassageRunner for LumpedRunner {
             0.1
         };
         let probe = (profile.start - period.min(self.run_in)) / v;
-        let scales = plant.state_scales();
-        let mut integrator = self
-            .integrator
-            .method
-            .build::<Plant>(self.integrator.options(&scales));
-        let fail = |source| GrowthError::Passage {
-            speed: passage.speed,
-            load: passage.load,
-            source,
-        };
-        integrator
-            .set_stop_times(&plant.stop_times(t0, t_end))
-            .map_err(fail)?;
         let y0 = plant.equilibrium(t0)?;
-        integrator.init(&plant, t0, &y0).map_err(fail)?;
-        let mut times = Vec::with_capacity(n + 1);
-        if probe > t0 {
-            times.push(probe);
-        }
-        times.extend(xs.iter().map(|x| x / v));
-        let mut recorder = PassageRecorder::new(
-            |name| plant.output_index(name),
-            plant.output_names().len(),
-            n,
-            probe > t0,
-            &scales,
+        let span = PassageSpan {
+            speed: v,
+            t0,
+            probe,
+            stops: plant.stop_times(t0, t_end),
+            samples: xs.iter().map(|x| x / v).collect(),
+            x_origin: 0.0,
+        };
+        run_passage(
+            &plant,
+            &self.integrator,
+            passage,
+            &span,
+            &y0,
+            &plant.state_scales(),
             0,
-        )?;
-        solve(&mut *integrator, &plant, &times, |t, y| {
-            recorder.observe(
-                t,
-                y,
-                |t, y, out| plant.outputs(t, y, out),
-                || GrowthError::Diverged {
-                    speed: passage.speed,
-                    x: v * t,
-                },
-            )
-        })
-        .map_err(|e| match e {
-            GrowthError::Passage { source, .. } => fail(source),
-            other => other,
-        })?;
-        Ok(recorder.finish())
+            |t, y, out| plant.outputs(t, y, out),
+        )
     }
+}
+
+/// A rail profile's samples as the plant's irregularity: the spline
+/// through the values at the positions `xs` \[m\] (in the run's distance
+/// coordinate), followed exactly (scale 1).
+pub(crate) fn measured_irregularity(
+    xs: &[f64],
+    profile: &ProfileGrid,
+) -> Result<Irregularity, GrowthError> {
+    let spline = Profile::new(
+        xs.to_vec(),
+        profile.values.clone(),
+        Path::new("<growth profile>"),
+    )?;
+    Ok(Irregularity::Measured {
+        profile: spline,
+        scale: 1.0,
+    })
+}
+
+/// Where and when one passage runs, in its plant's time.
+pub(crate) struct PassageSpan {
+    /// Speed v \[m/s\].
+    pub speed: f64,
+    /// Start time t0 \[s\].
+    pub t0: f64,
+    /// The probe time \[s\]: one forcing period before the section; used
+    /// for the run-in residual when later than `t0`.
+    pub probe: f64,
+    /// The plant's stop times in the run \[s\].
+    pub stops: Vec<f64>,
+    /// The times of the profile's samples \[s\].
+    pub samples: Vec<f64>,
+    /// The rail position of the run's distance 0 \[m\] (to name where a run
+    /// diverged).
+    pub x_origin: f64,
+}
+
+/// Integrates one passage of `plant` from `y0` over `span` and records it
+/// at the samples: the integration and the observation are the same for
+/// every plant; `outputs` evaluates the plant's outputs, the run-in
+/// residual is taken over the states from `residual_from` on.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_passage<P: OdeSystem + NamedSignals>(
+    plant: &P,
+    settings: &PassageIntegrator,
+    passage: &Passage<'_>,
+    span: &PassageSpan,
+    y0: &[f64],
+    scales: &[f64],
+    residual_from: usize,
+    outputs: impl Fn(f64, &[f64], &mut [f64]) -> Result<(), ModelError>,
+) -> Result<PassageRecord, GrowthError> {
+    let mut integrator = settings.method.build::<P>(settings.options(scales));
+    let fail = |source| GrowthError::Passage {
+        speed: passage.speed,
+        load: passage.load,
+        source,
+    };
+    integrator.set_stop_times(&span.stops).map_err(fail)?;
+    integrator.init(plant, span.t0, y0).map_err(fail)?;
+    let has_probe = span.probe > span.t0;
+    let mut times = Vec::with_capacity(span.samples.len() + 1);
+    if has_probe {
+        times.push(span.probe);
+    }
+    times.extend_from_slice(&span.samples);
+    let mut recorder = PassageRecorder::new(
+        |name| plant.output_index(name),
+        plant.output_names().len(),
+        span.samples.len(),
+        has_probe,
+        scales,
+        residual_from,
+    )?;
+    solve(&mut *integrator, plant, &times, |t, y| {
+        recorder.observe(
+            t,
+            y,
+            |t, y, out| outputs(t, y, out),
+            || GrowthError::Diverged {
+                speed: passage.speed,
+                x: span.x_origin + span.speed * t,
+            },
+        )
+    })
+    .map_err(|e| match e {
+        GrowthError::Passage { source, .. } => fail(source),
+        other => other,
+    })?;
+    Ok(recorder.finish())
 }
 
 /// What a passage's observer does at each output time, for any plant:

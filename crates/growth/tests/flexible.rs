@@ -7,14 +7,14 @@
 mod common;
 
 use railwear_growth::{
-    FlexibleRunner, GrowthLoop, InitialProfile, Passage, PassageRunner, ProfileGrid, TrafficEntry,
+    FlexibleRunner, GrowthLoop, InitialProfile, Passage, PassageRunner, ProfileGrid,
     model_irregularity,
 };
 use railwear_model::ModelSpec;
 use railwear_model::flexible::FormulationSpec;
 use railwear_model::presets;
 
-use common::short_study;
+use common::{assert_bit_identical, assert_mass_kept, on_threads, short_study, two_speed_study};
 
 /// The `flexible` preset (extended wheelset, TRACK.md's track, DB
 /// irregularity) on `bays` bays of 20 elements, in `formulation`.
@@ -37,12 +37,7 @@ const MODAL: FormulationSpec = FormulationSpec::Modal { cutoff: 4000.0 };
 #[test]
 fn flexible_growth_keeps_mass_and_is_bit_identical_across_threads() {
     let model = flexible(20, MODAL);
-    let mut spec = short_study(InitialProfile::Model, 1000.0);
-    spec.updates = 2;
-    spec.traffic = vec![
-        TrafficEntry::new(12.0, 44.14e3, 1.0),
-        TrafficEntry::new(18.0, 40e3, 2.0),
-    ];
+    let spec = two_speed_study(1000.0);
     let runner = FlexibleRunner::new(&model, spec.integrator, spec.run_in, spec.section).unwrap();
     assert!(runner.modal_basis().is_some());
     let run = || {
@@ -51,29 +46,9 @@ fn flexible_growth_keeps_mass_and_is_bit_identical_across_threads() {
         let initial = lp.initial_profile(Some(&irr)).unwrap();
         lp.run(initial, None).unwrap()
     };
-    let on = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(run)
-    };
-    let (one, two) = (on(1), on(2));
-    assert!(one.removed_mass > 0.0);
-    let rel = (one.removed_mass - one.worn_mass).abs() / one.worn_mass;
-    assert!(
-        rel < 1e-12,
-        "removed {} vs worn {}",
-        one.removed_mass,
-        one.worn_mass
-    );
-    assert!(
-        one.profile
-            .iter()
-            .zip(&two.profile)
-            .all(|(a, b)| a.to_bits() == b.to_bits())
-    );
-    assert_eq!(one.removed_mass.to_bits(), two.removed_mass.to_bits());
+    let (one, two) = (on_threads(1, run), on_threads(2, run));
+    assert_mass_kept(&one);
+    assert_bit_identical(&one, &two);
 }
 
 /// One passage over a 2 m section with a 5 um, 5 cm harmonic on the rail:

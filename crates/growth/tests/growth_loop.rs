@@ -18,7 +18,9 @@ use railwear_growth::{
 };
 use railwear_model::presets;
 
-use common::{short_study, slab};
+use common::{
+    assert_bit_identical, assert_mass_kept, on_threads, short_study, slab, two_speed_study,
+};
 
 /// Complex amplitude of the harmonic `exp(i k (x - x_a))` in `profile`
 /// over the interior from `x_a + 2 m` to `x_b - 0.5 m` (whole wavelengths),
@@ -56,21 +58,8 @@ fn run(spec: &GrowthSpec, model: &railwear_model::ModelSpec) -> railwear_growth:
 #[test]
 fn removed_mass_equals_frictional_work_times_wear_coefficient() {
     let model = presets::paper();
-    let mut spec = short_study(InitialProfile::Model, 1000.0);
-    spec.updates = 2;
-    spec.traffic = vec![
-        TrafficEntry::new(12.0, 44.14e3, 1.0),
-        TrafficEntry::new(18.0, 40e3, 2.0),
-    ];
-    let out = run(&spec, &model);
-    assert!(out.removed_mass > 0.0);
-    let rel = (out.removed_mass - out.worn_mass).abs() / out.worn_mass;
-    assert!(
-        rel < 1e-12,
-        "removed {} vs worn {} ({rel})",
-        out.removed_mass,
-        out.worn_mass
-    );
+    let spec = two_speed_study(1000.0);
+    assert_mass_kept(&run(&spec, &model));
 }
 
 /// GROWTH.md reference 3: on continuous support a smooth rail wears
@@ -107,6 +96,36 @@ fn complex_amplitude(spec: &GrowthSpec, profile: &[f64], wavelength: f64) -> (f6
     (c, -s)
 }
 
+/// A study on `[1, 5]` m whose rail starts with a harmonic of
+/// `wavelength` \[m\] and `amplitude` \[m\], updates of `batch` passages.
+fn harmonic_study(wavelength: f64, amplitude: f64, batch: f64) -> GrowthSpec {
+    let mut spec = short_study(
+        InitialProfile::Harmonic {
+            wavelength,
+            amplitude,
+        },
+        batch,
+    );
+    spec.section = [1.0, 5.0];
+    spec
+}
+
+/// The complex amplitude of the harmonic of `wavelength` before and after
+/// `spec`'s updates on `model` (initial profile without the model's
+/// irregularity).
+fn harmonic_before_after(
+    spec: &GrowthSpec,
+    model: &railwear_model::ModelSpec,
+    wavelength: f64,
+) -> ((f64, f64), (f64, f64)) {
+    let runner = LumpedRunner::new(model, spec.integrator, spec.run_in).unwrap();
+    let lp = GrowthLoop::new(spec, &runner).unwrap();
+    let initial = lp.initial_profile(None).unwrap();
+    let c0 = complex_amplitude(spec, &initial, wavelength);
+    let out = lp.run(initial, None).unwrap();
+    (c0, complex_amplitude(spec, &out.profile, wavelength))
+}
+
 /// GROWTH.md reference 4: a single small harmonic (0.1 um) on continuous
 /// support changes per update by the linear model's factor `1 - n_batch
 /// gamma(k)` (growth rate g = -Re gamma), at 2, 3.16, 5, 10 and 20 cm.
@@ -125,20 +144,8 @@ fn small_harmonic_on_continuous_support_grows_at_linear_model_rate() {
         let linear = LinearGrowth::new(&model, &base.traffic, base.wear, base.filter).unwrap();
         let gamma = linear.gamma(2.0 * PI / wavelength);
         let batch = 0.01 / gamma.norm();
-        let mut spec = short_study(
-            InitialProfile::Harmonic {
-                wavelength,
-                amplitude: 0.1e-6,
-            },
-            batch,
-        );
-        spec.section = [1.0, 5.0];
-        let runner = LumpedRunner::new(&model, spec.integrator, spec.run_in).unwrap();
-        let lp = GrowthLoop::new(&spec, &runner).unwrap();
-        let initial = lp.initial_profile(None).unwrap();
-        let c0 = complex_amplitude(&spec, &initial, wavelength);
-        let out = lp.run(initial, None).unwrap();
-        let c1 = complex_amplitude(&spec, &out.profile, wavelength);
+        let spec = harmonic_study(wavelength, 0.1e-6, batch);
+        let (c0, c1) = harmonic_before_after(&spec, &model, wavelength);
         // ratio = c1 / c0
         let d = c0.0 * c0.0 + c0.1 * c0.1;
         let ratio = (
@@ -176,22 +183,9 @@ fn profiles_are_bit_identical_on_one_and_two_threads() {
         TrafficEntry::new(15.0, 44.14e3, 0.4),
         TrafficEntry::new(18.0, 44.14e3, 0.3),
     ];
-    let on = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| run(&spec, &model))
-    };
-    let one = on(1);
-    let two = on(2);
-    assert!(
-        one.profile
-            .iter()
-            .zip(&two.profile)
-            .all(|(a, b)| a.to_bits() == b.to_bits())
-    );
-    assert_eq!(one.removed_mass.to_bits(), two.removed_mass.to_bits());
+    let one = on_threads(1, || run(&spec, &model));
+    let two = on_threads(2, || run(&spec, &model));
+    assert_bit_identical(&one, &two);
 }
 
 /// GROWTH.md reference 5, in `n_batch`: the update `r <- r (1 - N gamma)`
@@ -208,14 +202,7 @@ fn growth_converges_as_batch_falls() {
     let n0 = 0.2 / linear.gamma(2.0 * PI / wavelength).norm();
     let total = 4.0 * n0;
     let amplitude = |updates: usize| {
-        let mut spec = short_study(
-            InitialProfile::Harmonic {
-                wavelength,
-                amplitude: 0.5e-6,
-            },
-            total / updates as f64,
-        );
-        spec.section = [1.0, 5.0];
+        let mut spec = harmonic_study(wavelength, 0.5e-6, total / updates as f64);
         spec.updates = updates;
         let out = run(&spec, &model);
         let (a, b) = complex_amplitude(&spec, &out.profile, wavelength);
@@ -255,21 +242,9 @@ fn harmonic_growth_converges_in_spacing_run_in_and_tolerance() {
     let linear = LinearGrowth::new(&model, &base.traffic, base.wear, base.filter).unwrap();
     let batch = 0.01 / linear.gamma(2.0 * PI / wavelength).norm();
     let change = |f: &dyn Fn(&mut GrowthSpec)| {
-        let mut spec = short_study(
-            InitialProfile::Harmonic {
-                wavelength,
-                amplitude: 0.5e-6,
-            },
-            batch,
-        );
-        spec.section = [1.0, 5.0];
+        let mut spec = harmonic_study(wavelength, 0.5e-6, batch);
         f(&mut spec);
-        let runner = LumpedRunner::new(&model, spec.integrator, spec.run_in).unwrap();
-        let lp = GrowthLoop::new(&spec, &runner).unwrap();
-        let initial = lp.initial_profile(None).unwrap();
-        let c0 = complex_amplitude(&spec, &initial, wavelength);
-        let out = lp.run(initial, None).unwrap();
-        let c1 = complex_amplitude(&spec, &out.profile, wavelength);
+        let (c0, c1) = harmonic_before_after(&spec, &model, wavelength);
         ((c1.0 - c0.0).hypot(c1.1 - c0.1)) / c0.0.hypot(c0.1)
     };
     let reference = change(&|_| {});

@@ -1,11 +1,6 @@
 //! Study files: the shipped studies validate and round-trip through TOML;
 //! unknown keys and out-of-range values are rejected naming the key.
-#![allow(
-    clippy::unwrap_used,
-    clippy::expect_used,
-    clippy::panic,
-    clippy::needless_range_loop
-)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_growth::{GrowthError, GrowthStudy, LinearGrowth, STUDIES, mechanisms};
 

@@ -385,17 +385,17 @@ impl Run {
         PyArray1::from_slice(py, self.stepper.get().state())
     }
 
+    /// State names, in state-vector order.
+    #[getter]
+    fn state_names(&self) -> Vec<String> {
+        self.plant.state_names().to_vec()
+    }
+
     /// Every output at `t`, in the order of `output_names` (a new array).
     #[getter]
     fn outputs<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         self.refresh(py)?;
         Ok(PyArray1::from_slice(py, &self.out))
-    }
-
-    /// State names, in state-vector order.
-    #[getter]
-    fn state_names(&self) -> Vec<String> {
-        self.plant.state_names().to_vec()
     }
 
     /// Output names (see `Plant.output_names` for their units).

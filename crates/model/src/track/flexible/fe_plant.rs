@@ -321,13 +321,8 @@ impl FlexiblePlant {
         mass_model: MassModel,
         cutoff: f64,
     ) -> Result<Self, ModelError> {
-        Self::build(
-            spec,
-            track,
-            placement,
-            mass_model,
-            Some(Basis::Cutoff(cutoff)),
-        )
+        let basis = Some(Basis::Cutoff(cutoff));
+        Self::build(spec, track, placement, mass_model, basis)
     }
 
     /// The modal formulation on a basis computed before
@@ -345,13 +340,8 @@ impl FlexiblePlant {
         mass_model: MassModel,
         basis: Arc<ModalBasis>,
     ) -> Result<Self, ModelError> {
-        Self::build(
-            spec,
-            track,
-            placement,
-            mass_model,
-            Some(Basis::Shared(basis)),
-        )
+        let basis = Some(Basis::Shared(basis));
+        Self::build(spec, track, placement, mass_model, basis)
     }
 
     fn build(
