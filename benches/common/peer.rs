@@ -27,7 +27,6 @@ use super::{Outcome, Work, timed};
 
 // How far the irregularity table reaches past the last output [m], as in
 // `run_plant`: BDF steps may evaluate a little beyond it.
-use railwear_model::TABLE_MARGIN;
 
 /// The last Jacobian the action closure evaluated, and where.
 struct JacobianCache {
@@ -71,7 +70,7 @@ pub fn run_untimed(scenario: &Scenario, rtol: f64) -> Result<(f64, f64, Work), S
         return Err("the diffsol runner handles one track segment only".into());
     }
     let plant = plant
-        .with_excitation_range(-TABLE_MARGIN, t_end * speed + TABLE_MARGIN)
+        .tabulated_for_samples(dt, 0..n_samples)
         .map_err(|e| e.to_string())?;
     let n = plant.dim();
     let y0 = plant.equilibrium(0.0).expect("the equilibrium converges");

@@ -191,6 +191,20 @@ def test_stepping_starts_at_the_static_equilibrium():
     assert run["N"] == run.outputs[run.output_names.index("N")]
 
 
+def test_plant_run_takes_the_keywords_of_run():
+    # plant.run(**options) is railwear.Run(plant, **options): the same
+    # integrator settings give the same steps, bit for bit.
+    plant = railwear.Plant("paper-e4")
+    a = plant.run(integrator="dopri5", rtol=1e-7, t0=0.01)
+    b = railwear.Run(plant, integrator="dopri5", rtol=1e-7, t0=0.01)
+    for run in (a, b):
+        run.advance_to(0.02)
+    assert a.t == b.t == 0.02
+    assert_same_bits(a.state, b.state, "state at 0.02 s")
+    with pytest.raises(TypeError, match="rtl"):
+        plant.run(rtl=1e-6)
+
+
 def test_simulate_releases_the_gil():
     # With a switch interval far longer than the run, a thread holding the
     # GIL is never made to hand it over: the waiting main thread gets to run

@@ -2,6 +2,7 @@
 
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use railwear_methods::Method;
 use railwear_model::{ControllerSpec, NamedSignals, Plant};
 use railwear_ode::{Integrator, OdeSystem};
@@ -135,20 +136,15 @@ impl PyPlant {
     }
 
     /// A stepping run of this plant from its static equilibrium at `t0`
-    /// [s] (or from the state `y0`); see `railwear.Run`.
-    #[pyo3(signature = (integrator = None, rtol = None, atol = None, dt = None, t0 = 0.0, y0 = None))]
-    #[allow(clippy::too_many_arguments)]
-    fn run(
-        &self,
-        py: Python<'_>,
-        integrator: Option<String>,
-        rtol: Option<f64>,
-        atol: Option<f64>,
-        dt: Option<f64>,
-        t0: f64,
-        y0: Option<PyReadonlyArray1<'_, f64>>,
-    ) -> PyResult<Run> {
-        Run::start(py, self, integrator, rtol, atol, dt, t0, y0)
+    /// [s] (or from the state `y0`): `plant.run(**options)` is
+    /// `railwear.Run(plant, **options)`, with its keywords (`integrator`,
+    /// `rtol`, `atol`, `dt` [s], `t0` [s], `y0`).
+    #[pyo3(signature = (**options))]
+    fn run<'py>(
+        slf: &Bound<'py, Self>,
+        options: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        slf.py().get_type::<Run>().call((slf,), options)
     }
 
     fn __repr__(&self) -> String {
@@ -225,18 +221,33 @@ pub struct Run {
     out: Vec<f64>,
 }
 
+/// A run's integrator keywords as the caller gave them (`None`: the
+/// scenario's own setting).
+struct IntegratorKeywords {
+    /// The method's name.
+    integrator: Option<String>,
+    /// Relative tolerance.
+    rtol: Option<f64>,
+    /// Absolute tolerance.
+    atol: Option<f64>,
+    /// Fixed step [s].
+    dt: Option<f64>,
+}
+
 impl Run {
-    #[allow(clippy::too_many_arguments)]
     fn start(
         py: Python<'_>,
         p: &PyPlant,
-        integrator: Option<String>,
-        rtol: Option<f64>,
-        atol: Option<f64>,
-        dt: Option<f64>,
+        keywords: IntegratorKeywords,
         t0: f64,
         y0: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Self> {
+        let IntegratorKeywords {
+            integrator,
+            rtol,
+            atol,
+            dt,
+        } = keywords;
         let plant = p.plant.clone();
         let mut spec: IntegratorSpec = p.scenario.run.integrator.clone();
         if let Some(name) = integrator {
@@ -366,11 +377,17 @@ impl Run {
         t0: f64,
         y0: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Self> {
+        let keywords = IntegratorKeywords {
+            integrator,
+            rtol,
+            atol,
+            dt,
+        };
         if let Ok(p) = scenario.cast::<PyPlant>() {
-            return Self::start(py, p.get(), integrator, rtol, atol, dt, t0, y0);
+            return Self::start(py, p.get(), keywords, t0, y0);
         }
         let p = PyPlant::new(scenario)?;
-        Self::start(py, &p, integrator, rtol, atol, dt, t0, y0)
+        Self::start(py, &p, keywords, t0, y0)
     }
 
     /// The run's time t [s].

@@ -189,10 +189,7 @@ impl ScenarioPlant {
         };
         // The irregularity tabulated over the run (as the lumped runs do):
         // its direct sum would be most of a modal right-hand side's cost.
-        let plant = plant.with_excitation_range(
-            -railwear_model::TABLE_MARGIN,
-            distance + railwear_model::TABLE_MARGIN,
-        )?;
+        let plant = plant.tabulated_over(distance)?;
         Ok(Self::Flexible(Box::new(plant)))
     }
 

@@ -511,6 +511,16 @@ impl FlexiblePlant {
         Ok(self)
     }
 
+    /// The plant with its rail irregularity tabulated for a run over the
+    /// distance `[0, distance]` \[m\], plus [`TABLE_MARGIN`](crate::TABLE_MARGIN)
+    /// on each side for the steps that evaluate a little past the ends.
+    ///
+    /// # Errors
+    /// As [`with_excitation_range`](Self::with_excitation_range).
+    pub fn tabulated_over(self, distance: f64) -> Result<Self, ModelError> {
+        self.with_excitation_range(-crate::TABLE_MARGIN, distance + crate::TABLE_MARGIN)
+    }
+
     /// The assembled track.
     #[must_use]
     pub fn track(&self) -> &FlexibleTrack {
