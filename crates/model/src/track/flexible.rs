@@ -37,4 +37,5 @@ pub use sparse_lu::SparseLu;
 pub use spec::{
     BallastMass, BallastMassSpec, DiscreteSupport, EndCondition, FlexibleTrackParams,
     FlexibleTrackSpec, FormulationSpec, Foundation, SleeperDevice, SleeperDevicesSpec,
+    SupportLayout,
 };

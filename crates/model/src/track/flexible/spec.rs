@@ -60,6 +60,25 @@ pub enum EndCondition {
     Pinned,
 }
 
+/// Where the pads, sleepers and ballast hold the rail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SupportLayout {
+    /// A pad, a sleeper and its ballast at every sleeper `x_j = j d`
+    /// (TRACK.md's discretely supported track).
+    #[default]
+    Sleepers,
+    /// The same support smeared along the rail: a pad, a sleeper mass and
+    /// ballast at every rail node, each carrying `1 / ne` of a sleeper's
+    /// values (loss factors unchanged), so the support per metre, the mesh
+    /// and the rail are those of the discrete track and only the
+    /// discreteness is gone. The constant-stiffness twin of the flexible
+    /// track (the lumped model's E3 against E4; claims C1, C2, C6); the
+    /// supports are `d / ne` apart, their pinned-pinned frequency far above
+    /// any of interest. Devices need discrete sleepers.
+    Continuous,
+}
+
 /// Which formulation of the flexible track's time domain a run uses
 /// (TRACK.md 1.6). In a scenario file:
 /// `formulation = { kind = "modal", cutoff = 4000.0 }` (or `kind = "full"`).
@@ -206,10 +225,18 @@ pub struct FlexibleTrackSpec {
     /// The time domain's formulation: full FE (default) or modal.
     #[serde(default, skip_serializing_if = "is_full")]
     pub formulation: FormulationSpec,
+    /// Where the support holds the rail: `"sleepers"` (default) or
+    /// `"continuous"` (smeared along the rail, see [`SupportLayout`]).
+    #[serde(default, skip_serializing_if = "is_at_sleepers")]
+    pub support: SupportLayout,
 }
 
 fn is_full(f: &FormulationSpec) -> bool {
     *f == FormulationSpec::Full
+}
+
+fn is_at_sleepers(s: &SupportLayout) -> bool {
+    *s == SupportLayout::Sleepers
 }
 
 impl FlexibleTrackSpec {
@@ -244,6 +271,7 @@ impl FlexibleTrackSpec {
             ballast_mass: None,
             devices: Vec::new(),
             formulation: FormulationSpec::Full,
+            support: SupportLayout::Sleepers,
         }
     }
 
@@ -408,7 +436,13 @@ impl FlexibleTrackSpec {
             }
         }
         devices.sort_by_key(|dv| dv.sleeper);
-        Ok(FlexibleTrackParams {
+        if self.support == SupportLayout::Continuous && !devices.is_empty() {
+            return Err(ModelError::Conflict {
+                key: k("devices"),
+                reason: "devices sit at sleepers: a continuously supported track (support = \"continuous\") has none",
+            });
+        }
+        let params = FlexibleTrackParams {
             section: BeamSection::from_material(e, g, kappa, rho, i, a),
             rail_loss_factor: eta_r,
             rail_damping: beta_r,
@@ -428,6 +462,10 @@ impl FlexibleTrackSpec {
             }),
             foundation: None,
             devices,
+        };
+        Ok(match self.support {
+            SupportLayout::Sleepers => params,
+            SupportLayout::Continuous => params.smeared(),
         })
     }
 }
@@ -521,6 +559,41 @@ pub struct FlexibleTrackParams {
 }
 
 impl FlexibleTrackParams {
+    /// The same track with its support smeared along the rail
+    /// ([`SupportLayout::Continuous`]): a support at every rail node, `ne`
+    /// times as many bays of one element, each support (pad, sleeper,
+    /// ballast and ballast mass) carrying `1 / ne` of a sleeper's
+    /// stiffness, damping and mass; loss factors unchanged. The rail, its
+    /// mesh, its length and the support per metre are the same. A track
+    /// without a discrete support, or of one element per bay, is returned
+    /// as it is.
+    #[must_use]
+    pub fn smeared(&self) -> Self {
+        let ne = self.elements_per_bay;
+        let mut t = self.clone();
+        let Some(s) = &mut t.support else {
+            return t;
+        };
+        if ne == 1 {
+            return t;
+        }
+        let per_bay = ne as f64;
+        s.pad_stiffness /= per_bay;
+        s.pad_damping /= per_bay;
+        s.sleeper_mass /= per_bay;
+        s.ballast_stiffness /= per_bay;
+        s.ballast_damping /= per_bay;
+        if let Some(b) = &mut s.ballast_mass {
+            b.mass /= per_bay;
+            b.stiffness /= per_bay;
+            b.damping /= per_bay;
+        }
+        t.bays = self.bays * ne;
+        t.elements_per_bay = 1;
+        t.sleeper_spacing = self.sleeper_spacing / per_bay;
+        t
+    }
+
     /// The rail's length `L = n_bays d` \[m\].
     #[must_use]
     pub fn length(&self) -> f64 {
@@ -606,6 +679,47 @@ mod tests {
             p.devices.iter().map(|d| d.sleeper).collect::<Vec<_>>(),
             [3, 9]
         );
+        // A continuously supported track has no sleepers to put them at.
+        s.support = SupportLayout::Continuous;
+        let err = s.validate("track").unwrap_err().to_string();
+        assert!(
+            err.contains("track.devices") && err.contains("continuous"),
+            "{err}"
+        );
+    }
+
+    /// `support = "continuous"` smears each sleeper's pad, mass and ballast
+    /// over its bay's `ne` nodes: the totals per metre are the discrete
+    /// track's to round-off, and the key reads from a scenario's TOML.
+    #[test]
+    fn continuous_support_keeps_the_support_per_metre() {
+        let text = format!(
+            "{}support = \"continuous\"\n",
+            toml::to_string(&FlexibleTrackSpec::track_md()).unwrap()
+        );
+        let spec: FlexibleTrackSpec = toml::from_str(&text).unwrap();
+        assert_eq!(spec.support, SupportLayout::Continuous);
+        let twin = spec.validate("track").unwrap();
+        let discrete = FlexibleTrackSpec::track_md().validate("track").unwrap();
+        assert_eq!((twin.bays, twin.elements_per_bay), (600, 1));
+        assert!((twin.element_length() - discrete.element_length()).abs() < 1e-15);
+        let (t, d) = (twin.support.unwrap(), discrete.support.unwrap());
+        let per_metre = |x: f64, spacing: f64| x / spacing;
+        for (a, b) in [
+            (t.pad_stiffness, d.pad_stiffness),
+            (t.pad_damping, d.pad_damping),
+            (t.sleeper_mass, d.sleeper_mass),
+            (t.ballast_stiffness, d.ballast_stiffness),
+            (t.ballast_damping, d.ballast_damping),
+        ] {
+            let (a, b) = (
+                per_metre(a, twin.sleeper_spacing),
+                per_metre(b, discrete.sleeper_spacing),
+            );
+            assert!((a / b - 1.0).abs() < 1e-14, "{a} vs {b}");
+        }
+        assert_eq!(t.pad_loss_factor, d.pad_loss_factor);
+        assert_eq!(t.ballast_loss_factor, d.ballast_loss_factor);
     }
 
     #[test]

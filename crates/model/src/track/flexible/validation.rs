@@ -349,3 +349,89 @@ fn static_point_stiffness_along_a_bay_against_the_lumped_range() {
     assert!(variation > 0.0 && variation < 0.3);
     assert!((0.7e8..=1.3e8).contains(&mean), "mean {mean}");
 }
+
+/// The constant-stiffness twin (`support = "continuous"`, the lumped
+/// model's E3 against E4): the same rail, mesh (20 elements per bay, as
+/// the flexible scenarios) and support per metre, the support smeared over
+/// every node. Measured: its static point stiffness is the same at every
+/// node (bound 1e-4: round-off of the solve), 0.25 % above the discrete
+/// track's mean of mid-span and sleeper (bound 2 %, the discrete track's
+/// own variation is 2.8 %); between two nodes it rises by 0.26 %, as the
+/// discrete track's does between two nodes beside mid-span (0.27 %): that
+/// is the element's interpolation of a point load, the same in both
+/// (bound: within 10 % of each other). In the frequency domain, with rail
+/// damping eta_r = 0.05 (inside TRACK.md's range; without it the clamped
+/// rail's standing waves make any two points differ), its receptance at
+/// the discrete track's mid-span and sleeper positions agrees within 2.7 %
+/// over 20-3000 Hz (bound 5 %: what is left of the standing waves 0.3 m
+/// apart), where the discrete track's differ by a factor 6.4 near the
+/// pinned-pinned frequency (bound: more than 2x).
+#[test]
+fn continuous_twin_has_the_mean_support_without_the_discreteness() {
+    let discrete = track(0.6, 60, 20);
+    let mut spec = FlexibleTrackSpec::track_md();
+    spec.elements_per_bay = 20;
+    spec.support = super::spec::SupportLayout::Continuous;
+    let twin = FlexibleTrack::new(&spec.validate("track").unwrap()).unwrap();
+    assert_eq!(twin.params().bays, 1200);
+    assert!((twin.length() - discrete.length()).abs() < 1e-12);
+    let x_mid = discrete.central_midspan();
+    let x_sl = discrete.sleeper_position(discrete.central_sleeper());
+    let mut s = discrete.static_solver().unwrap();
+    let (k_mid, k_sl) = (
+        s.point_stiffness(x_mid).unwrap(),
+        s.point_stiffness(x_sl).unwrap(),
+    );
+    let mut s = twin.static_solver().unwrap();
+    let (t_mid, t_sl) = (
+        s.point_stiffness(x_mid).unwrap(),
+        s.point_stiffness(x_sl).unwrap(),
+    );
+    let t_element = s.point_stiffness(x_sl + 0.015).unwrap();
+    let mut s = discrete.static_solver().unwrap();
+    let k_element = s.point_stiffness(x_mid + 0.015).unwrap();
+    eprintln!(
+        "discrete: mid-span {k_mid:.6e}, mid-element beside it {k_element:.6e}, sleeper {k_sl:.6e}"
+    );
+    let mean = 0.5 * (k_mid + k_sl);
+    eprintln!(
+        "twin static stiffness: {t_mid:.6e} / {t_sl:.6e} / {t_element:.6e} N/m (discrete mean {mean:.6e})"
+    );
+    assert!((t_mid / t_sl - 1.0).abs() < 1e-4, "{t_mid} vs {t_sl}");
+    assert!((t_sl / mean - 1.0).abs() < 0.02, "{t_sl} vs {mean}");
+    let (twin_rise, discrete_rise) = (t_element / t_mid - 1.0, k_element / k_mid - 1.0);
+    assert!(
+        (twin_rise / discrete_rise - 1.0).abs() < 0.1,
+        "{twin_rise} vs {discrete_rise}"
+    );
+
+    let f = frequency_grid(20.0, 3000.0, 10.0).unwrap();
+    let points = [ReceptancePoint::At(x_mid), ReceptancePoint::At(x_sl)];
+    let damped = |mut spec: FlexibleTrackSpec| {
+        spec.rail_loss_factor = 0.05;
+        FlexibleTrack::new(&spec.validate("track").unwrap()).unwrap()
+    };
+    let mut discrete_spec = FlexibleTrackSpec::track_md();
+    discrete_spec.elements_per_bay = 20;
+    let t = receptance(&damped(spec), &points, &f, DampingModel::Hysteretic).unwrap();
+    let d = receptance(
+        &damped(discrete_spec),
+        &points,
+        &f,
+        DampingModel::Hysteretic,
+    )
+    .unwrap();
+    let spread = |r: &[Receptance]| {
+        r[0].values
+            .iter()
+            .zip(&r[1].values)
+            .map(|(a, b)| (a.norm() / b.norm() - 1.0).abs())
+            .fold(0.0, f64::max)
+    };
+    let (twin_spread, discrete_spread) = (spread(&t), spread(&d));
+    eprintln!(
+        "receptance mid-span / sleeper, largest |ratio - 1|: twin {twin_spread:.3e}, discrete {discrete_spread:.3e}"
+    );
+    assert!(twin_spread < 0.05, "{twin_spread}");
+    assert!(discrete_spread > 1.0, "{discrete_spread}");
+}
