@@ -26,9 +26,12 @@ use std::path::Path;
 use anyhow::anyhow;
 use railwear_methods::Method;
 use railwear_model::flexible::{
-    DampingModel, FlexibleTrack, FormulationSpec, ReceptancePoint, frequency_grid, receptance,
+    DampingModel, FlexibleTrack, FormulationSpec, ReceptancePoint, SupportLayout, frequency_grid,
+    receptance,
 };
 use railwear_model::measures::Spectrum;
+use railwear_model::{Eigenmode, ModeKind};
+use railwear_paper::claims::{ClaimId, ClaimResult, FlexibleClaimRuns, evaluate_flexible};
 use railwear_paper::figures::{Figure, Marker, save};
 use railwear_sim::{IntegratorSpec, OptimiseOutput, RunOutput, Scenario, optimise_gain};
 use serde::Serialize;
@@ -88,6 +91,13 @@ pub struct FlexibleFamily {
     pub sleeper_receptance_at_peak: f64,
     /// F2 at 15 and 39 m/s.
     pub f2: Vec<SpeedResult>,
+    /// F2 at 15 m/s on the constant-stiffness twin (`support =
+    /// "continuous"`: the support smeared along the rail), E3's role in
+    /// C1, C2 and C6.
+    pub f2_continuous: SpeedResult,
+    /// The claims measured on this family (C1-C3, C5, C6; C4 has no
+    /// flexible counterpart), with the lumped families' criteria.
+    pub claims: Vec<(ClaimId, ClaimResult)>,
     /// F3: the gain by MCS and the comparison.
     pub f3: OptimiseOutput,
     /// F3's semi-active cut of the window max of |w| [-].
@@ -162,12 +172,23 @@ pub fn study_into(
         .map_or(f64::NAN, |i| curves[1].values[i].norm());
 
     let mut f2 = Vec::new();
+    let mut f2_runs = Vec::new();
     for name in ["flexible-f2", "flexible-f2-39"] {
         progress(&format!("flexible F2 ({name}, full FE)"));
         let s = load(name)?;
         let out = railwear_sim::run_scenario(&s, None).map_err(Failure::run)?;
         f2.push(speed_result(dir, &s, &out, peak_hz)?);
+        f2_runs.push((s, out));
     }
+    progress("flexible F2 (flexible-f2 on its continuously supported twin)");
+    let (e4_scenario, e4) = &f2_runs[0];
+    let mut twin = e4_scenario.clone();
+    twin.name = format!("{}-continuous", e4_scenario.name);
+    if let Some(spec) = twin.model.track.flexible.as_mut() {
+        spec.support = SupportLayout::Continuous;
+    }
+    let e3 = railwear_sim::run_scenario(&twin, None).map_err(Failure::run)?;
+    let f2_continuous = speed_result(dir, &twin, &e3, peak_hz)?;
 
     progress("flexible F3 (modal, MCS over the gain)");
     let mut f3_scenario = load("flexible-f3")?;
@@ -232,12 +253,27 @@ pub fn study_into(
             .as_bytes(),
     )
     .map_err(Failure::run)?;
+    let v = e4_scenario.model.speed;
+    let d = f2_continuous.sleeper_wavelength;
+    let torsion_hz = v / f2_continuous.torsion_wavelength;
+    let mechanisms = mechanisms(e4_scenario, torsion_hz, peak_hz, v / d);
+    let claims = evaluate_flexible(&FlexibleClaimRuns {
+        discrete: e4,
+        continuous: &e3,
+        mechanisms: &mechanisms,
+        speed: v,
+        sleeper_spacing: d,
+        torsion_frequency: torsion_hz,
+        f3: &f3,
+    });
     let family = FlexibleFamily {
         midspan_peak_hz: peak_hz,
         pinned_pinned_offset: (peak_hz - PINNED_PINNED_0_6_M) / PINNED_PINNED_0_6_M,
         midspan_peak_receptance: peak,
         sleeper_receptance_at_peak: sleeper_at_peak,
         f2,
+        f2_continuous,
+        claims,
         f3_max_reduction: cut,
         c5_holds: cut >= C5_REDUCTION,
         f3_variants,
@@ -252,6 +288,33 @@ pub fn study_into(
     .map_err(Failure::run)?;
     let section = report_section(&family, &f3_scenario);
     Ok((family, section))
+}
+
+/// The frequencies C3 tells torsion from on the flexible track \[Hz\]: the
+/// wheelset's torsional mode `torsion_hz`, its vertical modes (their own
+/// frequencies), the pinned-pinned resonance `pinned_pinned_hz` (F1's
+/// peak) and sleeper passing `sleeper_passing_hz` (`v / d`).
+fn mechanisms(
+    s: &Scenario,
+    torsion_hz: f64,
+    pinned_pinned_hz: f64,
+    sleeper_passing_hz: f64,
+) -> Vec<Eigenmode> {
+    let mut m = vec![
+        Eigenmode::at_frequency("torsion", ModeKind::Torsional, torsion_hz),
+        Eigenmode::at_frequency("pinned-pinned", ModeKind::Track, pinned_pinned_hz),
+        Eigenmode::at_frequency("sleeper passing", ModeKind::Track, sleeper_passing_hz),
+    ];
+    for (i, spec) in s.model.wheelset.vertical.iter().enumerate() {
+        if let Ok(mode) = railwear_model::Mode::new(spec, &format!("wheelset.vertical[{i}]")) {
+            m.push(Eigenmode::at_frequency(
+                &format!("z_{}", mode.name),
+                ModeKind::Vertical,
+                mode.frequency(),
+            ));
+        }
+    }
+    m
 }
 
 fn load(name: &str) -> Result<Scenario, Failure> {

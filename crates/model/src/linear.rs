@@ -32,6 +32,26 @@ pub struct Eigenmode {
     pub share: f64,
 }
 
+impl Eigenmode {
+    /// A mode known by its frequency alone, without an eigenvalue (a track
+    /// mechanism read from a receptance peak, a wheelset mode's own
+    /// frequency): undamped at `frequency` \[Hz\], wholly the degree of
+    /// freedom `label` of `kind`.
+    #[must_use]
+    pub fn at_frequency(label: &str, kind: ModeKind, frequency: f64) -> Self {
+        Self {
+            real: 0.0,
+            imag: 2.0 * PI * frequency,
+            frequency,
+            damped_frequency: frequency,
+            damping_ratio: 0.0,
+            label: label.to_string(),
+            kind,
+            share: 1.0,
+        }
+    }
+}
+
 /// The kind of degree of freedom that dominates an eigenmode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -3,7 +3,7 @@
 
 use railwear_model::ModeKind;
 use railwear_model::measures::Spectrum;
-use railwear_sim::{Case, RunOutput, SHORT_WAVES};
+use railwear_sim::{Case, OptimiseOutput, RunOutput, SHORT_WAVES};
 use serde::{Deserialize, Serialize};
 
 use crate::Experiments;
@@ -375,34 +375,30 @@ fn ratio(a: f64, b: f64) -> f64 {
     if b > 0.0 { a / b } else { f64::INFINITY }
 }
 
-/// The per-family result of every claim, in order C1..C6.
-#[must_use]
-pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
-    let preset = e.family.clone();
-    let result = |value: f64, holds: bool, details: Vec<(&str, f64)>| ClaimResult {
-        preset: preset.clone(),
+/// A claim's result in family `preset`: the value, the verdict and the
+/// values behind it by name.
+fn result(preset: &str, value: f64, holds: bool, details: Vec<(&str, f64)>) -> ClaimResult {
+    ClaimResult {
+        preset: preset.to_string(),
         value,
         details: details
             .into_iter()
             .map(|(k, v)| (k.to_string(), v))
             .collect(),
         holds,
-    };
-    let q = ClaimQuantities::measure(
-        &e.e3,
-        &e.e4,
-        &e.modes,
-        e.speed,
-        e.sleeper_spacing,
-        e.torsion_frequency,
-    );
-    let r_full = q.c1_ratio();
+    }
+}
+
+/// C1, C2, C3 and C6 in family `preset`, from its measured quantities.
+fn quantity_results(q: &ClaimQuantities, preset: &str) -> [ClaimResult; 4] {
     let c1 = result(
-        r_full,
+        preset,
+        q.c1_ratio(),
         q.c1_holds(),
         vec![("e3_mean_abs_w", q.e3_mean), ("e4_mean_abs_w", q.e4_mean)],
     );
     let c2 = result(
+        preset,
         q.e4_depth,
         q.c2_holds(),
         vec![
@@ -411,6 +407,7 @@ pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
         ],
     );
     let c3 = result(
+        preset,
         q.e4_wavelength_creepage,
         q.c3_holds(),
         vec![
@@ -424,9 +421,63 @@ pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
             ("e3_dominant_wavelength_eps_m", q.e3_wavelength_creepage),
         ],
     );
+    // C6, on the paper's own wear measure (the abrasion rate's short
+    // waves), with MODEL.md's wear number W recorded beside it.
+    let r6_w_number = q.c6_wear_number_ratio();
+    let c6 = result(
+        preset,
+        q.c6_ratio(),
+        q.c6_holds(),
+        vec![
+            ("e3_short_wave_w", q.e3_short_wave_abrasion),
+            ("e4_short_wave_w", q.e4_short_wave_abrasion),
+            ("w_number_ratio_e3_over_e4", r6_w_number),
+            (
+                "holds_on_w_number",
+                if r6_w_number <= C6_RATIO { 1.0 } else { 0.0 },
+            ),
+        ],
+    );
+    [c1, c2, c3, c6]
+}
+
+/// C5 in family `preset`, from E7's comparison (or F3's on the flexible
+/// track).
+fn c5_result(e7: &OptimiseOutput, preset: &str) -> ClaimResult {
+    match e7.case("semi-active") {
+        Some(s) => result(
+            preset,
+            s.max_reduction,
+            c5_holds(s),
+            vec![
+                ("gain_kg", e7.gain),
+                ("mean_reduction", s.mean_reduction),
+                ("long_wave_reduction", s.long_wave_reduction),
+                ("short_wave_reduction", s.short_wave_reduction),
+            ],
+        ),
+        None => result(preset, f64::NAN, false, vec![]),
+    }
+}
+
+/// The per-family result of every claim, in order C1..C6.
+#[must_use]
+pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
+    let preset = e.family.as_str();
+    let q = ClaimQuantities::measure(
+        &e.e3,
+        &e.e4,
+        &e.modes,
+        e.speed,
+        e.sleeper_spacing,
+        e.torsion_frequency,
+    );
+    let r_full = q.c1_ratio();
+    let [c1, c2, c3, c6] = quantity_results(&q, preset);
     // C4
     let r_small = ratio(e.e6.summary.abrasion.mean, e.e5.summary.abrasion.mean);
     let c4 = result(
+        preset,
         r_small,
         r_small < r_full,
         vec![
@@ -450,38 +501,76 @@ pub fn evaluate(e: &Experiments) -> Vec<ClaimResult> {
             ),
         ],
     );
-    // C5
-    let (c5_value, c5_verdict, c5_details) = match e.e7.case("semi-active") {
-        Some(s) => (
-            s.max_reduction,
-            c5_holds(s),
-            vec![
-                ("gain_kg", e.e7.gain),
-                ("mean_reduction", s.mean_reduction),
-                ("long_wave_reduction", s.long_wave_reduction),
-                ("short_wave_reduction", s.short_wave_reduction),
-            ],
-        ),
-        None => (f64::NAN, false, vec![]),
-    };
-    let c5 = result(c5_value, c5_verdict, c5_details);
-    // C6, on the paper's own wear measure (the abrasion rate's short
-    // waves), with MODEL.md's wear number W recorded beside it.
-    let r6_w_number = q.c6_wear_number_ratio();
-    let c6 = result(
-        q.c6_ratio(),
-        q.c6_holds(),
-        vec![
-            ("e3_short_wave_w", q.e3_short_wave_abrasion),
-            ("e4_short_wave_w", q.e4_short_wave_abrasion),
-            ("w_number_ratio_e3_over_e4", r6_w_number),
-            (
-                "holds_on_w_number",
-                if r6_w_number <= C6_RATIO { 1.0 } else { 0.0 },
-            ),
-        ],
-    );
+    let c5 = c5_result(&e.e7, preset);
     vec![c1, c2, c3, c4, c5, c6]
+}
+
+/// The flexible family's runs behind its claims (TRACK.md F2 and F3): F2
+/// at its speed on the discretely supported track in E4's role, the same
+/// run on its constant-stiffness twin (`support = "continuous"`) in E3's,
+/// and F3's semi-active comparison in E7's. C4 has no flexible
+/// counterpart (its runs at a tenth of the irregularity are not part of
+/// F1-F3).
+#[derive(Debug, Clone, Copy)]
+pub struct FlexibleClaimRuns<'a> {
+    /// F2 on the discrete sleepers.
+    pub discrete: &'a RunOutput,
+    /// F2 on the continuously supported twin.
+    pub continuous: &'a RunOutput,
+    /// The mechanisms C3 tells torsion from: the wheelset's torsional
+    /// mode and its other modes, and the track's (pinned-pinned from F1's
+    /// receptance peak, sleeper passing `v / d`), as [`Eigenmode`]s of
+    /// their frequencies ([`Eigenmode::at_frequency`]).
+    ///
+    /// [`Eigenmode`]: railwear_model::Eigenmode
+    /// [`Eigenmode::at_frequency`]: railwear_model::Eigenmode::at_frequency
+    pub mechanisms: &'a [railwear_model::Eigenmode],
+    /// Speed v [m/s].
+    pub speed: f64,
+    /// Sleeper spacing d \[m\].
+    pub sleeper_spacing: f64,
+    /// The wheelset's torsional frequency \[Hz\].
+    pub torsion_frequency: f64,
+    /// F3's comparison of the semi-active and the passive track.
+    pub f3: &'a OptimiseOutput,
+}
+
+/// The flexible family's result of C1, C2, C3, C5 and C6, as
+/// `(claim, result)` pairs, with the same criteria as the lumped families.
+#[must_use]
+pub fn evaluate_flexible(runs: &FlexibleClaimRuns<'_>) -> Vec<(ClaimId, ClaimResult)> {
+    let preset = "flexible";
+    let q = ClaimQuantities::measure(
+        runs.continuous,
+        runs.discrete,
+        runs.mechanisms,
+        runs.speed,
+        runs.sleeper_spacing,
+        runs.torsion_frequency,
+    );
+    let [c1, c2, c3, c6] = quantity_results(&q, preset);
+    vec![
+        (ClaimId::C1, c1),
+        (ClaimId::C2, c2),
+        (ClaimId::C3, c3),
+        (ClaimId::C5, c5_result(runs.f3, preset)),
+        (ClaimId::C6, c6),
+    ]
+}
+
+/// Adds further families' results (such as [`evaluate_flexible`]'s) to
+/// `claims`, each after the claim's own, and updates which families hold
+/// each claim.
+pub fn add_results(claims: &mut [Claim], results: Vec<(ClaimId, ClaimResult)>) {
+    for (id, r) in results {
+        if let Some(c) = claims.iter_mut().find(|c| c.id == id) {
+            if r.holds {
+                c.held_by.push(r.preset.clone());
+            }
+            c.holds = !c.held_by.is_empty();
+            c.results.push(r);
+        }
+    }
 }
 
 /// The claims, evaluated on every family given.
