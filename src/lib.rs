@@ -8,7 +8,9 @@
 //! - [`methods`]: pick an integrator by value (RK4, Dormand-Prince, implicit
 //!   Euler, SUNDIALS CVODE);
 //! - [`model`]: the wheelset/track plant, its components and presets;
-//! - [`sim`]: scenarios for the paper's experiments and runs with wear summaries;
+//! - [`sim`]: scenarios, runs with wear summaries, the optimisation of a
+//!   semi-active track's gain (the paper's built-in scenarios are
+//!   `railwear_paper::catalogue`'s);
 //! - [`mcs`]: Multilevel Coordinate Search.
 //!
 //! ```

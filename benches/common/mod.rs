@@ -19,6 +19,7 @@ use std::time::Instant;
 use railwear_methods::{BdfSettings, LinearSolver, Method};
 use railwear_model::Plant;
 use railwear_model::measures::{Spectrum, WindowAccumulator};
+use railwear_paper::catalogue;
 use railwear_sim::{IntegratorSpec, SHORT_WAVES, Scenario, run_scenario};
 
 /// One of the integrators compared: the project's own four, or the peer.
@@ -198,7 +199,7 @@ pub fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// at another speed [m/s] over the same distance (duration `7.5 m / v`,
 /// the evaluation window kept at 5-7 m).
 pub fn scenario(name: &str, speed: Option<f64>) -> Scenario {
-    let mut s = Scenario::builtin(name).unwrap_or_else(|| panic!("no built-in scenario {name}"));
+    let mut s = catalogue::builtin(name).unwrap_or_else(|| panic!("no built-in scenario {name}"));
     if let Some(v) = speed {
         let distance = s.run.duration * s.model.speed;
         s.model.speed = v;

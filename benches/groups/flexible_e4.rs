@@ -59,6 +59,7 @@ use std::time::{Duration, SystemTime};
 use criterion::Criterion;
 use railwear_methods::{BdfSettings, LinearSolver, Method};
 use railwear_model::flexible::FormulationSpec;
+use railwear_paper::catalogue;
 use railwear_sim::{Scenario, ScenarioPlant, run_built};
 
 use crate::common::{Found, Reference, Setting, Solver, machine, search_from, solver_spec};
@@ -174,7 +175,7 @@ const CASES: [Case; 10] = [
 
 /// `flexible-f2` in the formulation asked for.
 fn base(modal: bool) -> Scenario {
-    let mut s = Scenario::builtin("flexible-f2").expect("flexible-f2 is built in");
+    let mut s = catalogue::builtin("flexible-f2").expect("flexible-f2 is built in");
     if let Some(f) = s.model.track.flexible.as_mut() {
         f.formulation = if modal {
             FormulationSpec::Modal { cutoff: CUTOFF }

@@ -8,14 +8,15 @@ use std::error::Error;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use railwear_sim::{Scenario, SimError, run_plant};
+use railwear_paper::catalogue;
+use railwear_sim::{SimError, run_plant};
 
 fn main() -> Result<(), Box<dyn Error>> {
     let path: PathBuf = std::env::args_os()
         .nth(1)
         .ok_or("usage: e4_reference OUT.csv")?
         .into();
-    let scenario = Scenario::builtin("paper-e4").ok_or("no built-in paper-e4")?;
+    let scenario = catalogue::builtin("paper-e4").ok_or("no built-in paper-e4")?;
     let plant = railwear_model::Plant::new(&scenario.model)?;
     let [xi, n, w] = [
         plant.output_index("xi")?,

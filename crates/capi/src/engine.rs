@@ -11,6 +11,7 @@ use std::sync::Arc;
 use railwear_methods::Method;
 use railwear_model::{ControllerSpec, Plant};
 use railwear_ode::{Integrator, OdeSystem, Statistics};
+use railwear_paper::catalogue;
 use railwear_sim::{RunSpec, Scenario, tabulate_for_run};
 
 /// Why a call failed; every variant becomes one [`crate::RailwearStatus`].
@@ -73,10 +74,10 @@ pub enum CapiError {
 /// [`CapiError::Scenario`] naming the file's problem or listing the built-in names.
 pub fn load_scenario(name_or_path: &str) -> Result<Scenario, CapiError> {
     let looks_like_path = name_or_path.ends_with(".toml") || name_or_path.contains(['/', '\\']);
-    if looks_like_path && Scenario::builtin(name_or_path).is_none() {
+    if looks_like_path && catalogue::builtin(name_or_path).is_none() {
         return Ok(Scenario::from_file(std::path::Path::new(name_or_path))?);
     }
-    Ok(Scenario::load(name_or_path)?)
+    Ok(catalogue::load(name_or_path)?)
 }
 
 /// Sets the vehicle speed v [m/s] of a scenario (MODEL.md: `v`, > 0).

@@ -39,7 +39,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use engine::{CapiError, PlantHandle, Run, Settings};
 use railwear_model::Plant;
-use railwear_sim::{SCENARIOS, Scenario};
+use railwear_paper::catalogue::SCENARIOS;
+use railwear_sim::Scenario;
 
 /// What a call did: `RAILWEAR_STATUS_OK` or why it failed (then
 /// [`railwear_last_error`] says more).

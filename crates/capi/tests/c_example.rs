@@ -6,7 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use railwear_sim::{Scenario, run_plant};
+use railwear_paper::catalogue;
+use railwear_sim::run_plant;
 
 /// Where cargo put `librailwear_capi.so` for this test binary: its own
 /// `deps/` folder (`cargo test` builds the cdylib there), or
@@ -57,7 +58,7 @@ fn compile_against(source: &Path, name: &str, lib: &Path) -> PathBuf {
 
 /// `(xi, N, w)` in the E4 window from the command line's own run function.
 fn rust_window() -> Vec<[f64; 3]> {
-    let scenario = Scenario::builtin("paper-e4").unwrap();
+    let scenario = catalogue::builtin("paper-e4").unwrap();
     let plant = railwear_model::Plant::new(&scenario.model).unwrap();
     let [xi, n, w] = ["xi", "N", "w"].map(|s| plant.output_index(s).unwrap());
     let [lo, hi] = scenario.run.window;
@@ -185,7 +186,7 @@ fn readme_c_example_compiles_and_runs() {
     );
     let stdout = String::from_utf8(output.stdout).unwrap();
 
-    let scenario = Scenario::builtin("paper-e4").unwrap();
+    let scenario = catalogue::builtin("paper-e4").unwrap();
     let handle = railwear_capi::engine::PlantHandle::new(&scenario).unwrap();
     let mut run =
         railwear_capi::engine::Run::new(&handle, &railwear_capi::engine::Settings::default())

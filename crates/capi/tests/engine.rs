@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use railwear_capi::engine::{PlantHandle, Run, Settings, load_scenario};
+use railwear_paper::catalogue;
 use railwear_sim::{Scenario, run_plant};
 
 /// Every output at every sample of `railwear simulate` for `scenario`
@@ -175,7 +176,7 @@ fn restoring_a_snapshot_returns_to_its_time_and_state() {
 fn a_flexible_track_scenario_is_refused_not_stepped_as_lumped() {
     // The C ABI steps the lumped plant; a flexible-track scenario would
     // otherwise run its lumped segments and ignore [model.track.flexible].
-    let scenario = Scenario::load("flexible-f2").unwrap();
+    let scenario = catalogue::load("flexible-f2").unwrap();
     let e = PlantHandle::new(&scenario).unwrap_err().to_string();
     assert!(
         e.contains("model.track.flexible") && e.contains("flexible track"),

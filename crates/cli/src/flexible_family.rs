@@ -29,6 +29,7 @@ use railwear_model::flexible::{
     DampingModel, FlexibleTrack, FormulationSpec, ReceptancePoint, frequency_grid, receptance,
 };
 use railwear_model::measures::Spectrum;
+use railwear_paper::catalogue::E7_BANDS;
 use railwear_paper::figures::{Figure, Marker, save};
 use railwear_sim::{IntegratorSpec, OptimiseOutput, RunOutput, Scenario, optimise_gain};
 use serde::Serialize;
@@ -178,7 +179,7 @@ pub fn study_into(
     if let Some(o) = f3_scenario.optimise.as_mut() {
         o.max_evaluations = F3_EVALUATIONS;
     }
-    let f3 = optimise_gain(&f3_scenario, &mut |_, _, _| {}).map_err(Failure::run)?;
+    let f3 = optimise_gain(&f3_scenario, &E7_BANDS, &mut |_, _, _| {}).map_err(Failure::run)?;
     let cut = f3.case("semi-active").map_or(0.0, |c| c.max_reduction);
     let full: Vec<usize> = f3_scenario
         .model
@@ -222,7 +223,7 @@ pub fn study_into(
         {
             g.sleepers = sleepers.clone();
         }
-        let out = optimise_gain(&s, &mut |_, _, _| {}).map_err(Failure::run)?;
+        let out = optimise_gain(&s, &E7_BANDS, &mut |_, _, _| {}).map_err(Failure::run)?;
         f3_variants.push(variant(layout, sleepers, &out));
     }
     write_file(
@@ -255,7 +256,7 @@ pub fn study_into(
 }
 
 fn load(name: &str) -> Result<Scenario, Failure> {
-    Scenario::builtin(name)
+    railwear_paper::catalogue::builtin(name)
         .ok_or_else(|| Failure::run(anyhow!("the built-in scenario {name} is missing")))
 }
 

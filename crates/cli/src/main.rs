@@ -42,7 +42,8 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use railwear_methods::Method;
-use railwear_sim::{SCENARIOS, Scenario};
+use railwear_paper::catalogue::{self, SCENARIOS};
+use railwear_sim::Scenario;
 
 use crate::failure::Failure;
 
@@ -394,7 +395,7 @@ fn parse_linear_solver(
 /// a file is reported as a file that cannot be read, not as an unknown name.
 fn load_scenario(name_or_path: &str) -> Result<Scenario, Failure> {
     let looks_like_path = name_or_path.ends_with(".toml") || name_or_path.contains(['/', '\\']);
-    if looks_like_path && Scenario::builtin(name_or_path).is_none() {
+    if looks_like_path && catalogue::builtin(name_or_path).is_none() {
         return Scenario::from_file(std::path::Path::new(name_or_path)).map_err(|e| match e {
             railwear_sim::SimError::Io { .. } => {
                 Failure::input(anyhow::Error::new(e).context("cannot read the scenario file"))
@@ -402,7 +403,7 @@ fn load_scenario(name_or_path: &str) -> Result<Scenario, Failure> {
             other => Failure::input(other),
         });
     }
-    Scenario::load(name_or_path).map_err(Failure::input)
+    catalogue::load(name_or_path).map_err(Failure::input)
 }
 
 /// The scenario's plant; a parameter it rejects is bad input, named with
@@ -415,7 +416,7 @@ fn build_plant(scenario: &Scenario, source: &str) -> Result<railwear_model::Plan
 fn list_scenarios() -> Result<(), Failure> {
     let mut text = String::new();
     for name in SCENARIOS {
-        let description = Scenario::builtin(name)
+        let description = catalogue::builtin(name)
             .map(|s| s.description)
             .unwrap_or_default();
         text.push_str(&format!("{name:<20} {description}\n"));

@@ -62,10 +62,14 @@ pub fn run(scenario: &str, dir: &Path, evaluations: Option<usize>) -> Result<(),
     // permissions and the free space (the history is a few kB).
     let staged = StagedDir::begin(dir, "optimise", &[OPTIMUM, HISTORY], 1 << 20)?;
     let bar = progress_bar(0, &format!("optimising {}", s.name));
-    let out = optimise_gain(&s, &mut |n, nf, _best| {
-        bar.set_length(nf as u64);
-        bar.set_position(n as u64);
-    })
+    let out = optimise_gain(
+        &s,
+        &railwear_paper::catalogue::E7_BANDS,
+        &mut |n, nf, _best| {
+            bar.set_length(nf as u64);
+            bar.set_position(n as u64);
+        },
+    )
     .map_err(|e| match e {
         railwear_sim::SimError::Optimiser(_)
         | railwear_sim::SimError::Run { .. }

@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use railwear_model::Plant;
-use railwear_sim::Scenario;
+use railwear_paper::catalogue;
 use serde_json::Value;
 
 mod common;
@@ -85,7 +85,7 @@ fn ok(o: &Output) -> String {
 /// the cases below edit) as TOML, written by the library (not by the
 /// binary under test), to edit into bad inputs.
 fn paper_toml() -> String {
-    Scenario::builtin("paper-defaults")
+    catalogue::builtin("paper-defaults")
         .unwrap()
         .to_toml()
         .unwrap()
@@ -186,7 +186,7 @@ fn params_round_trip_through_a_file() {
         // And it is the library's own scenario, written by the library.
         assert_eq!(
             first,
-            Scenario::builtin(name).unwrap().to_toml().unwrap(),
+            catalogue::builtin(name).unwrap().to_toml().unwrap(),
             "{name}"
         );
     }
@@ -223,7 +223,7 @@ fn excitation_csv_rebuilds_the_profile_exactly() {
     assert_eq!(lines.len(), 256, "header and 255 harmonics");
     assert_eq!(lines[0], "Omega,A,theta");
 
-    let scenario = Scenario::builtin("paper").unwrap();
+    let scenario = catalogue::builtin("paper").unwrap();
     let plant = Plant::new(&scenario.model).unwrap();
     let reference = plant.irregularity().harmonics().unwrap();
     let mut rows = Vec::new();
@@ -325,7 +325,7 @@ fn simulate_dopri5_and_cvode_agree_over_the_full_run() {
 
         // The time series: a header naming every column, one row a sample.
         let text = fs::read_to_string(dir.join(method).join("timeseries.csv")).unwrap();
-        let plant = Plant::new(&Scenario::builtin("paper-e4").unwrap().model).unwrap();
+        let plant = Plant::new(&catalogue::builtin("paper-e4").unwrap().model).unwrap();
         let header = format!("t,{}", plant.output_names().join(","));
         let mut lines = text.lines();
         assert_eq!(lines.next(), Some(header.as_str()));

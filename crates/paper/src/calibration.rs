@@ -11,11 +11,11 @@
 use railwear_mcs::{Mcs, McsOptions, Progress};
 use railwear_model::{DeviceSpec, IrregularitySpec, ModelSpec, Plant, Support};
 use railwear_sim::{
-    OptimiseSpec, RunOutput, RunSpec, Scenario, SimError, e7_gain_bounds, experiment,
-    optimise_gain, run_plant,
+    OptimiseSpec, RunOutput, RunSpec, Scenario, SimError, optimise_gain, run_plant,
 };
 use serde::{Deserialize, Serialize};
 
+use crate::catalogue::{E7_BANDS, e7_gain_bounds, experiment};
 use crate::claims::{ClaimId, ClaimQuantities, c5_margin};
 
 /// A calibrated parameter: its key, its range (MODEL.md section 10) and
@@ -433,7 +433,7 @@ fn margins_on(
             Some(OptimiseSpec::new(e7_gain_bounds(&model), e7_budget)),
             model,
         );
-        let out = optimise_gain(&scenario, &mut |_, _, _| {})?;
+        let out = optimise_gain(&scenario, &E7_BANDS, &mut |_, _, _| {})?;
         if let Some(s) = out.case("semi-active") {
             m.gain = out.gain;
             m.reduction = s.max_reduction;

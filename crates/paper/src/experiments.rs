@@ -45,7 +45,7 @@ pub struct ExperimentOptions {
 }
 
 fn scenario(name: &str, options: &ExperimentOptions) -> Result<Scenario, SimError> {
-    let mut s = Scenario::load(name)?;
+    let mut s = crate::catalogue::load(name)?;
     if let Some(run) = &options.run {
         s.run = run.clone();
     }
@@ -95,7 +95,11 @@ pub fn run_family(
         o.max_evaluations = options.e7_evaluations;
     }
     let label = format!("{family} E7");
-    let e7 = optimise_gain(&e7_scenario, &mut |n, nf, _| progress(&label, n, nf))?;
+    let e7 = optimise_gain(
+        &e7_scenario,
+        &crate::catalogue::E7_BANDS,
+        &mut |n, nf, _| progress(&label, n, nf),
+    )?;
     let mut runs = runs.into_iter();
     let mut next = || {
         runs.next().ok_or(SimError::Observer(

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use railwear_model::{ControllerSpec, DeviceSpec, Plant};
-use railwear_sim::{SCENARIOS, Scenario};
+use railwear_paper::catalogue::{self, SCENARIOS};
+use railwear_sim::Scenario;
 
 use crate::convert;
 use crate::errors;
@@ -65,7 +66,7 @@ pub(crate) fn load(spec: &Bound<'_, PyAny>) -> PyResult<Scenario> {
     }
     if let Ok(text) = spec.cast::<PyString>() {
         let text = text.to_str()?;
-        if let Some(s) = Scenario::builtin(text) {
+        if let Some(s) = catalogue::builtin(text) {
             return Ok(s);
         }
         let path = Path::new(text);

@@ -339,7 +339,7 @@ pub fn optimise<'py>(
         spec.max_evaluations = n;
     }
     let out = py
-        .detach(move || optimise_gain(&s, &mut |_, _, _| {}))
+        .detach(move || optimise_gain(&s, &railwear_paper::catalogue::E7_BANDS, &mut |_, _, _| {}))
         .map_err(|e| match e {
             SimError::Optimiser(_) | SimError::Run { .. } => errors::input(py, e),
             other => errors::run(py, other),

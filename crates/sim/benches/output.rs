@@ -20,11 +20,12 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use railwear_model::Plant;
+use railwear_paper::catalogue;
 use railwear_sim::output::{CsvWriter, NpyWriter};
 use railwear_sim::{Scenario, SimError, run_plant};
 
 fn e4() -> (Scenario, Plant) {
-    let scenario = Scenario::builtin("paper-e4").expect("paper-e4 is built in");
+    let scenario = catalogue::builtin("paper-e4").expect("paper-e4 is built in");
     assert!((scenario.run.output_spacing - 0.001).abs() < 1e-15);
     let plant = Plant::new(&scenario.model).expect("the paper-e4 plant");
     (scenario, plant)

@@ -1,7 +1,7 @@
-//! Experiment E7 (paper section 4.2, Fig. 11): the acceleration-feedback
-//! gain `k_opt` of the semi-active track, optimised by Multilevel
-//! Coordinate Search to minimise the window maximum of |w|, and the
-//! comparison with the passive track and the device at constant current.
+//! The acceleration-feedback gain `k_opt` of a semi-active track (the
+//! paper's E7, section 4.2, Fig. 11), optimised by Multilevel Coordinate
+//! Search to minimise the window maximum of |w|, and the comparison with the
+//! passive track and the device at constant current.
 
 use std::sync::Arc;
 
@@ -15,11 +15,25 @@ use crate::{
     RunOutput, Scenario, ScenarioPlant, SimError, WindowSeries, run_built, run_flexible, run_plant,
 };
 
-/// Long waves of the abrasion rate: wavelengths above 0.3 m (paper 4.3:
-/// "particularly the long waves are suppressed").
-pub const LONG_WAVES: [f64; 2] = [0.3, 10.0];
-/// Short waves: wavelengths below 0.1 m ("the amplitude of the short waves remains").
-pub const SHORT_WAVES_SPLIT: [f64; 2] = [0.01, 0.1];
+/// The two wavelength bands of the abrasion rate's spectrum that the
+/// comparison of [`optimise_gain`] reports for each track (the paper's E7
+/// bands are `railwear_paper::catalogue::E7_BANDS`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WaveBands {
+    /// The long waves, `[shortest, longest]` wavelength \[m\].
+    pub long: [f64; 2],
+    /// The short waves, `[shortest, longest]` wavelength \[m\].
+    pub short: [f64; 2],
+}
+
+impl WaveBands {
+    /// Long waves over `long` and short waves over `short`, each
+    /// `[shortest, longest]` wavelength \[m\].
+    #[must_use]
+    pub const fn new(long: [f64; 2], short: [f64; 2]) -> Self {
+        Self { long, short }
+    }
+}
 
 /// One track configuration of the comparison.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -31,9 +45,11 @@ pub struct Case {
     pub abrasion_max: f64,
     /// Window mean of |w| \[N\].
     pub abrasion_mean: f64,
-    /// Root-sum-square amplitude of the spectrum of w over wavelengths > 0.3 m \[N\].
+    /// Root-sum-square amplitude of the spectrum of w over the long-wave
+    /// band ([`WaveBands::long`]; the paper's E7: wavelengths > 0.3 m) \[N\].
     pub long_waves: f64,
-    /// Root-sum-square amplitude of the spectrum of w over wavelengths < 0.1 m \[N\].
+    /// Root-sum-square amplitude of the spectrum of w over the short-wave
+    /// band ([`WaveBands::short`]; the paper's E7: wavelengths < 0.1 m) \[N\].
     pub short_waves: f64,
     /// Reduction of the window max against the passive track [-] (0.75 = 75 %).
     pub max_reduction: f64,
@@ -150,10 +166,16 @@ enum BasePlant {
     Flexible(Box<railwear_model::flexible::FlexiblePlant>),
 }
 
-fn case(label: &str, run: &RunOutput, spacing: f64, passive: Option<&Case>) -> Case {
+fn case(
+    label: &str,
+    run: &RunOutput,
+    spacing: f64,
+    bands: &WaveBands,
+    passive: Option<&Case>,
+) -> Case {
     let spectrum = Spectrum::of(&run.window.abrasion, spacing, 8);
-    let long_waves = spectrum.band_amplitude(LONG_WAVES[0], LONG_WAVES[1]);
-    let short_waves = spectrum.band_amplitude(SHORT_WAVES_SPLIT[0], SHORT_WAVES_SPLIT[1]);
+    let long_waves = spectrum.band_amplitude(bands.long[0], bands.long[1]);
+    let short_waves = spectrum.band_amplitude(bands.short[0], bands.short[1]);
     let s = &run.summary.abrasion;
     let reduction =
         |x: f64, p: Option<f64>| p.map_or(0.0, |p| if p > 0.0 { 1.0 - x / p } else { 0.0 });
@@ -173,7 +195,9 @@ fn case(label: &str, run: &RunOutput, spacing: f64, passive: Option<&Case>) -> C
 
 /// Runs E7 on `scenario` (which must carry a device and an
 /// [`OptimiseSpec`](crate::OptimiseSpec)): MCS over `k_opt` within the
-/// scenario's bounds, minimising the window max of |w|; then the comparison.
+/// scenario's bounds, minimising the window max of |w|; then the comparison,
+/// whose long- and short-wave amplitudes are taken over `bands` (the
+/// paper's E7: `railwear_paper::catalogue::E7_BANDS`).
 /// `progress(evaluations, budget, best)` is called after every simulation.
 ///
 /// # Errors
@@ -181,6 +205,7 @@ fn case(label: &str, run: &RunOutput, spacing: f64, passive: Option<&Case>) -> C
 /// or a failing reference run (passive, soft, hard).
 pub fn optimise_gain(
     scenario: &Scenario,
+    bands: &WaveBands,
     progress: &mut dyn FnMut(usize, usize, f64),
 ) -> Result<OptimiseOutput, SimError> {
     scenario.validate_run()?;
@@ -273,6 +298,7 @@ pub fn optimise_gain(
         "passive",
         &run_model(scenario, &passive_model)?,
         spacing,
+        bands,
         None,
     );
     let i_max = current_max(&scenario.model);
@@ -292,18 +318,21 @@ pub fn optimise_gain(
         "soft",
         &run_model(scenario, &soft_model)?,
         spacing,
+        bands,
         Some(&passive),
     );
     let hard = case(
         "hard",
         &run_model(scenario, &hard_model)?,
         spacing,
+        bands,
         Some(&passive),
     );
     let semi = case(
         "semi-active",
         &run_model(scenario, &best_model)?,
         spacing,
+        bands,
         Some(&passive),
     );
     Ok(OptimiseOutput {

@@ -4,10 +4,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 
 use railwear_methods::Method;
-use railwear_sim::{IntegratorSpec, Scenario, Summary, run_scenario};
+use railwear_paper::catalogue;
+use railwear_sim::{IntegratorSpec, Summary, run_scenario};
 
 fn run(name: &str, integrator: IntegratorSpec) -> Summary {
-    let mut s = Scenario::builtin(name).unwrap();
+    let mut s = catalogue::builtin(name).unwrap();
     s.run.integrator = integrator;
     run_scenario(&s, None).unwrap().summary
 }

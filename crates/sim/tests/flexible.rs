@@ -7,13 +7,12 @@
 use railwear_methods::Method;
 use railwear_model::flexible::FlexiblePlant;
 use railwear_ode::{IntegratorCore, Options, solve};
-use railwear_sim::{
-    FLEXIBLE_ELEMENTS_PER_BAY, IntegratorSpec, Scenario, ScenarioPlant, run_scenario,
-};
+use railwear_paper::catalogue::{self, FLEXIBLE_ELEMENTS_PER_BAY};
+use railwear_sim::{IntegratorSpec, Scenario, ScenarioPlant, run_scenario};
 
 /// `flexible-f2` shortened to `duration` on `bays` bays of `ne` elements.
 fn shortened(bays: usize, ne: usize, duration: f64, window: [f64; 2]) -> Scenario {
-    let mut s = Scenario::builtin("flexible-f2").unwrap();
+    let mut s = catalogue::builtin("flexible-f2").unwrap();
     let spec = s.model.track.flexible.as_mut().unwrap();
     spec.bays = bays;
     spec.elements_per_bay = ne;
@@ -242,7 +241,7 @@ fn modal_formulation_agrees_with_the_full_fe_run() {
 /// returns the best evaluation.
 #[test]
 fn the_gain_optimisation_runs_on_the_flexible_track() {
-    let mut s = Scenario::builtin("flexible-f3").unwrap();
+    let mut s = catalogue::builtin("flexible-f3").unwrap();
     let spec = s.model.track.flexible.as_mut().unwrap();
     spec.bays = 16;
     spec.formulation = railwear_model::flexible::FormulationSpec::Modal { cutoff: 4000.0 };
@@ -252,7 +251,7 @@ fn the_gain_optimisation_runs_on_the_flexible_track() {
     spec.devices[0].sleepers = sleepers;
     s.run.integrator = IntegratorSpec::adaptive(Method::Dopri5, 1e-6);
     s.optimise.as_mut().unwrap().max_evaluations = 8;
-    let out = railwear_sim::optimise_gain(&s, &mut |_, _, _| {}).unwrap();
+    let out = railwear_sim::optimise_gain(&s, &catalogue::E7_BANDS, &mut |_, _, _| {}).unwrap();
     assert_eq!(out.evaluations, out.history.len());
     let best = out
         .history

@@ -11,6 +11,7 @@
 
 use proptest::prelude::*;
 use railwear_model::{Plant, linearise};
+use railwear_paper::catalogue;
 use railwear_sim::Scenario;
 
 /// Everything a command does before it runs: parse, build the plant,
@@ -128,7 +129,7 @@ proptest! {
         base in 0..BASES.len(),
         mutations in prop::collection::vec(mutation(), 1..4),
     ) {
-        let text = Scenario::builtin(BASES[base]).unwrap().to_toml().unwrap();
+        let text = catalogue::builtin(BASES[base]).unwrap().to_toml().unwrap();
         pipeline(&apply(&text, &mutations));
     }
 }

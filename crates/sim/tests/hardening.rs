@@ -4,11 +4,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 
 use railwear_methods::{LinearSolver, Method};
+use railwear_paper::catalogue;
 use railwear_sim::{MAX_EVALUATIONS, Scenario, SimError, run_scenario};
 
 /// The TOML of a built-in scenario with the line starting `key =` replaced.
 fn with_line(name: &str, key: &str, line: &str) -> String {
-    let text = Scenario::builtin(name).unwrap().to_toml().unwrap();
+    let text = catalogue::builtin(name).unwrap().to_toml().unwrap();
     let prefix = format!("{key} =");
     assert!(
         text.lines().any(|l| l.starts_with(&prefix)),
@@ -57,7 +58,7 @@ fn gain_bounds_of_wrong_length_or_order_name_gain_bounds() {
     .unwrap();
     let err = reversed.validate_run().unwrap_err();
     assert!(err.to_string().contains("`optimise.gain_bounds`"), "{err}");
-    let mut big = Scenario::builtin("paper-e7").unwrap();
+    let mut big = catalogue::builtin("paper-e7").unwrap();
     big.optimise.as_mut().unwrap().max_evaluations = MAX_EVALUATIONS + 1;
     let err = big.validate_run().unwrap_err();
     assert!(
@@ -67,7 +68,7 @@ fn gain_bounds_of_wrong_length_or_order_name_gain_bounds() {
 }
 
 fn e4_with(integrator: railwear_sim::IntegratorSpec, spacing: f64) -> Scenario {
-    let mut s = Scenario::builtin("paper-e4").unwrap();
+    let mut s = catalogue::builtin("paper-e4").unwrap();
     s.run.output_spacing = spacing;
     s.run.integrator = integrator;
     s
@@ -169,12 +170,12 @@ fn rk4_past_its_stability_limit_is_an_error_not_a_summary() {
 /// JSON writes as null) in a summary that claimed success.
 #[test]
 fn a_successful_summary_holds_no_null() {
-    let mut s = Scenario::builtin("paper-e4").unwrap();
+    let mut s = catalogue::builtin("paper-e4").unwrap();
     s.run.duration = 0.02;
     let out = run_scenario(&s, None).unwrap();
     let json = serde_json::to_string(&out.summary).unwrap();
     assert!(!json.contains("null"), "{json}");
-    let mut full = Scenario::builtin("paper-e4").unwrap();
+    let mut full = catalogue::builtin("paper-e4").unwrap();
     full.run.output_spacing = 0.01;
     let out = run_scenario(&full, None).unwrap();
     let json = serde_json::to_string(&out.summary).unwrap();
@@ -196,12 +197,12 @@ fn sizes_past_their_limits_are_refused_before_allocation() {
         err.to_string().contains("`irregularity.harmonics`"),
         "{err}"
     );
-    let mut long = Scenario::builtin("paper-e4").unwrap();
+    let mut long = catalogue::builtin("paper-e4").unwrap();
     long.run.duration = 1e9;
     let err = long.validate_run().unwrap_err();
     assert!(err.to_string().contains("`run.output_spacing`"), "{err}");
     assert!(err.to_string().contains("1e8"), "{err}");
-    let mut wide = Scenario::builtin("paper-e4").unwrap();
+    let mut wide = catalogue::builtin("paper-e4").unwrap();
     wide.run.duration = 3000.0;
     wide.run.window = [0.0, 1e6];
     let err = wide.validate_run().unwrap_err();
@@ -221,7 +222,7 @@ fn sizes_past_their_limits_are_refused_before_allocation() {
 /// the key with its table and its own line.
 #[test]
 fn errors_in_tagged_tables_point_at_the_key() {
-    let text = Scenario::builtin("paper-e4").unwrap().to_toml().unwrap();
+    let text = catalogue::builtin("paper-e4").unwrap().to_toml().unwrap();
     let line_of = |t: &str, start: &str| t.lines().position(|l| l.starts_with(start)).unwrap() + 1;
     for (from, to, says) in [
         (
@@ -269,7 +270,7 @@ fn errors_in_tagged_tables_point_at_the_key() {
 #[test]
 fn semi_active_equilibrium_holds_for_every_gain_of_e7() {
     use railwear_model::{ControllerSpec, IrregularitySpec, Plant};
-    let base = Scenario::builtin("paper-e7").unwrap();
+    let base = catalogue::builtin("paper-e7").unwrap();
     let bound = base.optimise.as_ref().unwrap().gain_bounds[1];
     for seed in [1_u64, 11, 12] {
         let mut spec = base.model.clone();

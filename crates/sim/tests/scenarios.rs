@@ -1,53 +1,14 @@
-//! Built-in scenarios, scenario files and run settings.
+//! Scenario files and run settings (on the paper's built-in scenarios;
+//! the catalogue itself is tested in `railwear-paper`'s `tests/catalogue.rs`).
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // tests may panic
 
-use railwear_model::IrregularitySpec;
-use railwear_sim::{SCENARIOS, Scenario, SimError, run_scenario};
-
-/// Every built-in scenario writes as TOML and reads back equal.
-#[test]
-fn builtin_scenarios_round_trip() {
-    for name in SCENARIOS {
-        let s = Scenario::builtin(name).unwrap();
-        let back = Scenario::from_toml(&s.to_toml().unwrap()).unwrap();
-        assert_eq!(s, back, "{name}");
-    }
-}
-
-/// E3/E5 are on continuous support, E5/E6 at 1/10 of the irregularity, E7
-/// carries a device and an optimisation (MODEL.md section 9).
-#[test]
-fn experiments_are_set_up_as_the_paper_describes() {
-    let scale = |s: &Scenario| match &s.model.irregularity {
-        IrregularitySpec::Spectrum { scale, .. } => *scale,
-        _ => f64::NAN,
-    };
-    let e = |n| Scenario::builtin(n).unwrap();
-    assert_eq!(scale(&e("paper-e3")), 1.0);
-    assert_eq!(scale(&e("paper-e5")), 0.1);
-    assert_eq!(scale(&e("paper-e6")), 0.1);
-    let e7 = e("paper-e7");
-    assert!(e7.optimise.is_some() && e7.model.track.segments[0].device.is_some());
-    assert!(
-        e("paper-e7-passive").model.track.segments[0]
-            .device
-            .is_none()
-    );
-}
-
-#[test]
-fn unknown_scenario_lists_the_known_ones() {
-    let err = Scenario::load("paper-e9").unwrap_err().to_string();
-    assert!(
-        err.contains("paper-e9") && err.contains("paper-e4"),
-        "{err}"
-    );
-}
+use railwear_paper::catalogue;
+use railwear_sim::{Scenario, SimError, run_scenario};
 
 #[test]
 fn misspelt_run_key_is_named() {
-    let text = Scenario::builtin("paper").unwrap().to_toml().unwrap();
+    let text = catalogue::builtin("paper").unwrap().to_toml().unwrap();
     let bad = text.replacen("duration", "duraton", 1);
     let err = Scenario::from_toml(&bad).unwrap_err().to_string();
     assert!(err.contains("duraton") && err.contains("line"), "{err}");
@@ -55,7 +16,7 @@ fn misspelt_run_key_is_named() {
 
 #[test]
 fn bad_run_settings_are_named() {
-    let mut s = Scenario::builtin("paper").unwrap();
+    let mut s = catalogue::builtin("paper").unwrap();
     s.run.duration = -1.0;
     assert!(matches!(
         run_scenario(&s, None),
@@ -64,7 +25,7 @@ fn bad_run_settings_are_named() {
             ..
         })
     ));
-    let mut s = Scenario::builtin("paper").unwrap();
+    let mut s = catalogue::builtin("paper").unwrap();
     s.run.window = [7.0, 5.0];
     assert!(matches!(
         run_scenario(&s, None),
@@ -73,7 +34,7 @@ fn bad_run_settings_are_named() {
             ..
         })
     ));
-    let mut s = Scenario::builtin("paper").unwrap();
+    let mut s = catalogue::builtin("paper").unwrap();
     s.run.integrator = railwear_sim::IntegratorSpec::adaptive(railwear_methods::Method::Rk4, 1e-6);
     assert!(matches!(
         run_scenario(&s, None),
@@ -88,7 +49,7 @@ fn bad_run_settings_are_named() {
 /// (apart from the wall time).
 #[test]
 fn runs_are_deterministic() {
-    let mut s = Scenario::builtin("paper-e4").unwrap();
+    let mut s = catalogue::builtin("paper-e4").unwrap();
     s.run.duration = 0.1;
     s.run.window = [0.5, 1.5];
     let a = run_scenario(&s, None).unwrap();
@@ -113,7 +74,7 @@ fn pre_tabulated_plant_with_a_law_runs_as_a_fresh_one() {
     use railwear_model::{ControllerSpec, Plant};
     use railwear_sim::{run_plant, tabulate_for_run};
 
-    let scenario = Scenario::builtin("paper-e7").unwrap();
+    let scenario = catalogue::builtin("paper-e7").unwrap();
     let [lo, _] = scenario.optimise.as_ref().unwrap().gain_bounds;
     let with_gain = |gain: f64| {
         let mut model = scenario.model.clone();

@@ -284,7 +284,8 @@ impl Study {
                 }
             }
             (Kind::Simulate, None, Some(name)) => {
-                let s = Scenario::load(name).map_err(|e| input("base.scenario", e.to_string()))?;
+                let s = railwear_paper::catalogue::load(name)
+                    .map_err(|e| input("base.scenario", e.to_string()))?;
                 // The device of a family is only E7's; a simulated scenario
                 // carries its devices in its model.
                 let device = railwear_model::presets::device("paper")
