@@ -208,9 +208,12 @@ pub struct WheelsetSpec {
     pub radius: f64,
     /// Static wheel load P \[N\] (range 30e3-55e3).
     pub load: f64,
-    /// Vertical modes at the contact (at least one): the bending mode, a
-    /// rigid-body unsprung mass on the primary suspension, ...
+    /// Vertical modes at the contact (at least one), in this order: the
+    /// bending mode, then a rigid-body unsprung mass on the primary
+    /// suspension, then any others (the calibration's `bending.*` and
+    /// `unsprung.*` keys find the modes by this order, not by name).
     pub vertical: Vec<ModeSpec>,
-    /// Torsional modes (at least one).
+    /// Torsional modes (at least one); the first is the wheelset's first
+    /// torsional mode (the calibration's `torsion.inertia`).
     pub torsional: Vec<ModeSpec>,
 }

@@ -9,7 +9,9 @@
 //! parameters the claims do not need stay where the literature puts them.
 
 use railwear_mcs::{Mcs, McsOptions, Progress};
-use railwear_model::{DeviceSpec, IrregularitySpec, ModelSpec, Plant, Support};
+use railwear_model::{
+    DeviceSpec, IrregularitySpec, ModeKind, ModeSpec, ModelSpec, Plant, Support, WheelsetSpec,
+};
 use railwear_sim::{
     OptimiseSpec, RunOutput, RunSpec, Scenario, SimError, optimise_gain, run_plant,
 };
@@ -18,139 +20,376 @@ use serde::{Deserialize, Serialize};
 use crate::catalogue::{E7_BANDS, e7_gain_bounds, experiment};
 use crate::claims::{ClaimId, ClaimQuantities, c5_margin};
 
-/// A calibrated parameter: its key, its range (MODEL.md section 10) and
-/// whether it is searched on a log scale.
+/// A calibrated parameter: its key, what it sets, its range (MODEL.md
+/// section 10) and whether it is searched on a log scale.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Parameter {
     /// Key (see [`set`]).
     pub key: &'static str,
-    /// Lower end of the range.
+    /// The value in a [`Family`] that the key reads and sets.
+    pub target: Target,
+    /// Lower end of the range, in the target's units.
     pub lower: f64,
-    /// Upper end of the range.
+    /// Upper end of the range, in the target's units.
     pub upper: f64,
     /// Search in `ln(value)`.
     pub log: bool,
 }
 
-/// The estimated parameters and their ranges (MODEL.md section 10). The
-/// band's longest wavelength is a modelling choice (section 5.1), searched
-/// over 1-10 m for the 3-DOF model only.
+/// The estimated parameters, what each sets, and their ranges (MODEL.md
+/// section 10): the one list of the calibration's keys, which [`set`],
+/// [`get`] and [`parameter`] read. The band's longest wavelength is a
+/// modelling choice (section 5.1), searched over 1-10 m for the 3-DOF model
+/// only.
 pub const PARAMETERS: [Parameter; 19] = [
     Parameter {
         key: "wheelset.radius",
+        target: Target::WheelRadius,
         lower: 0.30,
         upper: 0.35,
         log: false,
     },
     Parameter {
         key: "wheelset.load",
+        target: Target::WheelLoad,
         lower: 30e3,
         upper: 55e3,
         log: false,
     },
     Parameter {
         key: "bending.mass",
+        target: Target::ModeMass(ModeRole::Bending),
         lower: 300.0,
         upper: 800.0,
         log: false,
     },
     Parameter {
         key: "bending.frequency",
+        target: Target::ModeFrequency(ModeRole::Bending),
         lower: 60.0,
         upper: 150.0,
         log: false,
     },
     Parameter {
         key: "torsion.inertia",
+        target: Target::ModeMass(ModeRole::Torsion),
         lower: 5.0,
         upper: 40.0,
         log: true,
     },
     Parameter {
         key: "track.mass",
+        target: Target::TrackMass,
         lower: 100.0,
         upper: 300.0,
         log: false,
     },
     Parameter {
         key: "track.stiffness",
+        target: Target::TrackStiffness,
         lower: 5e7,
         upper: 2e8,
         log: true,
     },
     Parameter {
         key: "track.damping",
+        target: Target::TrackDamping,
         lower: 1.5e4,
         upper: 1.5e5,
         log: true,
     },
     Parameter {
         key: "track.sleeper_spacing",
+        target: Target::SleeperSpacing,
         lower: 0.5,
         upper: 0.7,
         log: false,
     },
     Parameter {
         key: "contact.stiffness",
+        target: Target::ContactStiffness,
         lower: 0.8e9,
         upper: 1.2e9,
         log: false,
     },
     Parameter {
         key: "creep.f11",
+        target: Target::CreepF11,
         lower: 5e6,
         upper: 8e6,
         log: false,
     },
     Parameter {
         key: "creep.friction",
+        target: Target::CreepFriction,
         lower: 0.2,
         upper: 0.5,
         log: false,
     },
     Parameter {
         key: "creep.preload_ratio",
+        target: Target::CreepPreloadRatio,
         lower: 0.8,
         upper: 0.995,
         log: false,
     },
     Parameter {
         key: "device.damping_max",
+        target: Target::DeviceDampingMax,
         lower: 2e5,
         upper: 2e6,
         log: true,
     },
     Parameter {
         key: "device.time_constant",
+        target: Target::DeviceTimeConstant,
         lower: 1e-3,
         upper: 20e-3,
         log: true,
     },
     Parameter {
         key: "unsprung.mass",
+        target: Target::ModeMass(ModeRole::Unsprung),
         lower: 300.0,
         upper: 800.0,
         log: false,
     },
     Parameter {
         key: "unsprung.frequency",
+        target: Target::ModeFrequency(ModeRole::Unsprung),
         lower: 4.0,
         upper: 10.0,
         log: false,
     },
     Parameter {
         key: "unsprung.damping_ratio",
+        target: Target::ModeDampingRatio(ModeRole::Unsprung),
         lower: 0.1,
         upper: 0.5,
         log: false,
     },
     Parameter {
         key: "irregularity.wavelength_max",
+        target: Target::WavelengthMax,
         lower: 1.0,
         upper: 10.0,
         log: true,
     },
 ];
+
+/// The keys of [`PARAMETERS`], comma-separated (the valid keys an unknown
+/// one is told about).
+fn known_keys() -> String {
+    PARAMETERS.map(|p| p.key).join(", ")
+}
+
+/// A wheelset mode by its role in the wheelset, not by the name a preset
+/// gives it (`w`, `u`, `phi` in the built-in ones; the names play no part).
+///
+/// The rule is [`WheelsetSpec`]'s own order of its lists: its vertical modes
+/// are the bending mode first, then the rigid-body unsprung mass on the
+/// primary suspension; the torsional mode is the first of the torsional
+/// modes (the modes [`ModeKind::Torsional`] dominates; the wheelset's first
+/// torsional eigenmode, which [`torsional_mode`](railwear_model::torsional_mode)
+/// finds in the linearisation). The order is structural: [`set`] changes
+/// values, never the lists, so a mode keeps its role whatever the
+/// calibration does to its mass or frequency (a rule on the frequencies
+/// would not). A family without the mode (the 3-DOF `paper` family has no
+/// unsprung mode) gives [`CalibrationError::NotApplicable`] naming the key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModeRole {
+    /// The wheelset's bending mode, `wheelset.vertical[0]`.
+    Bending,
+    /// The rigid-body unsprung mass on the primary suspension,
+    /// `wheelset.vertical[1]`.
+    Unsprung,
+    /// The wheelset's first torsional mode, `wheelset.torsional[0]`.
+    Torsion,
+}
+
+impl ModeRole {
+    /// The kind of degree of freedom the mode is: [`ModeKind::Vertical`]
+    /// for the bending and unsprung modes, [`ModeKind::Torsional`] for the
+    /// torsion.
+    #[must_use]
+    pub fn kind(self) -> ModeKind {
+        match self {
+            Self::Bending | Self::Unsprung => ModeKind::Vertical,
+            Self::Torsion => ModeKind::Torsional,
+        }
+    }
+
+    /// The mode's place in its list of [`WheelsetSpec`] (vertical or
+    /// torsional, as [`kind`](Self::kind) says).
+    #[must_use]
+    pub fn index(self) -> usize {
+        match self {
+            Self::Bending | Self::Torsion => 0,
+            Self::Unsprung => 1,
+        }
+    }
+
+    /// The mode's path in a model spec: `wheelset.vertical[0]`,
+    /// `wheelset.vertical[1]` or `wheelset.torsional[0]`.
+    #[must_use]
+    pub fn path(self) -> String {
+        let list = match self.kind() {
+            ModeKind::Torsional => "torsional",
+            _ => "vertical",
+        };
+        format!("wheelset.{list}[{}]", self.index())
+    }
+
+    /// The mode in this role of `wheelset`, if it has one.
+    #[must_use]
+    pub fn mode(self, wheelset: &WheelsetSpec) -> Option<&ModeSpec> {
+        let modes = match self.kind() {
+            ModeKind::Torsional => &wheelset.torsional,
+            _ => &wheelset.vertical,
+        };
+        modes.get(self.index())
+    }
+
+    /// [`mode`](Self::mode), to change.
+    pub fn mode_mut(self, wheelset: &mut WheelsetSpec) -> Option<&mut ModeSpec> {
+        let modes = match self.kind() {
+            ModeKind::Torsional => &mut wheelset.torsional,
+            _ => &mut wheelset.vertical,
+        };
+        modes.get_mut(self.index())
+    }
+
+    /// What the mode is, in words (for the messages).
+    fn describe(self) -> &'static str {
+        match self {
+            Self::Bending => "bending mode",
+            Self::Unsprung => "unsprung mode (rigid-body mass on the primary suspension)",
+            Self::Torsion => "torsional mode",
+        }
+    }
+}
+
+/// The value in a [`Family`] that a calibrated [`Parameter`] reads and
+/// sets. Where it covers several values (every track segment's), [`set`]
+/// sets them all and [`get`] reads the first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum Target {
+    /// Wheel radius r \[m\].
+    WheelRadius,
+    /// Static wheel load P \[N\].
+    WheelLoad,
+    /// A wheelset mode's modal mass \[kg\] (vertical) or polar moment of
+    /// inertia [kg m^2] (torsional).
+    ModeMass(ModeRole),
+    /// A wheelset mode's undamped natural frequency \[Hz\] (a mode given
+    /// by frequency and damping ratio).
+    ModeFrequency(ModeRole),
+    /// A wheelset mode's damping ratio [-] (a mode given by frequency and
+    /// damping ratio).
+    ModeDampingRatio(ModeRole),
+    /// Every track segment's mass \[kg\].
+    TrackMass,
+    /// Every track segment's stiffness [N/m].
+    TrackStiffness,
+    /// Every track segment's damping [N s/m].
+    TrackDamping,
+    /// The sleeper spacing d \[m\] of every segment on sleepers.
+    SleeperSpacing,
+    /// Contact stiffness k_c [N/m].
+    ContactStiffness,
+    /// Creep coefficient f11 \[N\].
+    CreepF11,
+    /// Friction coefficient mu_f [-].
+    CreepFriction,
+    /// Creep preload ratio g0 [-].
+    CreepPreloadRatio,
+    /// The irregularity spectrum's longest wavelength \[m\].
+    WavelengthMax,
+    /// The E7 device's largest damping b_max [N s/m].
+    DeviceDampingMax,
+    /// The E7 device's time constant tau \[s\].
+    DeviceTimeConstant,
+}
+
+/// One value a [`Target`] covers.
+enum Slot<'a> {
+    /// A value that is always there.
+    Value(&'a mut f64),
+    /// A mode's frequency or damping ratio, there only when the mode is
+    /// given by frequency and damping ratio.
+    Given(&'a mut Option<f64>),
+}
+
+impl Target {
+    /// Every value the target covers in `family`, the one [`get`] reads
+    /// first; `Err(why)` when there is none.
+    fn slots(self, family: &mut Family) -> Result<Vec<Slot<'_>>, String> {
+        let m = &mut family.model;
+        let segments = &mut m.track.segments;
+        let slots = match self {
+            Self::WheelRadius => vec![Slot::Value(&mut m.wheelset.radius)],
+            Self::WheelLoad => vec![Slot::Value(&mut m.wheelset.load)],
+            Self::ModeMass(role) | Self::ModeFrequency(role) | Self::ModeDampingRatio(role) => {
+                let mode = role.mode_mut(&mut m.wheelset).ok_or_else(|| {
+                    format!("the model has no {} ({})", role.describe(), role.path())
+                })?;
+                vec![match self {
+                    Self::ModeFrequency(_) => Slot::Given(&mut mode.frequency),
+                    Self::ModeDampingRatio(_) => Slot::Given(&mut mode.damping_ratio),
+                    _ => Slot::Value(&mut mode.mass),
+                }]
+            }
+            Self::TrackMass => segments
+                .iter_mut()
+                .map(|s| Slot::Value(&mut s.mass))
+                .collect(),
+            Self::TrackStiffness => segments
+                .iter_mut()
+                .map(|s| Slot::Value(&mut s.stiffness))
+                .collect(),
+            Self::TrackDamping => segments
+                .iter_mut()
+                .map(|s| Slot::Value(&mut s.damping))
+                .collect(),
+            Self::SleeperSpacing => segments
+                .iter_mut()
+                .filter_map(|s| match &mut s.support {
+                    Support::Sleepers { spacing, .. } => Some(Slot::Value(spacing)),
+                    Support::Continuous => None,
+                })
+                .collect(),
+            Self::ContactStiffness => vec![Slot::Value(&mut m.contact.stiffness)],
+            Self::CreepF11 => vec![Slot::Value(&mut m.creep.f11)],
+            Self::CreepFriction => vec![Slot::Value(&mut m.creep.friction)],
+            Self::CreepPreloadRatio => vec![Slot::Value(&mut m.creep.preload_ratio)],
+            Self::WavelengthMax => match &mut m.irregularity {
+                IrregularitySpec::Spectrum { wavelength_max, .. } => {
+                    vec![Slot::Value(wavelength_max)]
+                }
+                _ => return Err("the irregularity is not a spectrum".to_string()),
+            },
+            Self::DeviceDampingMax => vec![Slot::Value(&mut family.device.damping_max)],
+            Self::DeviceTimeConstant => vec![Slot::Value(&mut family.device.time_constant)],
+        };
+        if slots.is_empty() {
+            let what = match self {
+                Self::SleeperSpacing => "track segment on sleepers",
+                _ => "track segment",
+            };
+            return Err(format!("the model has no {what}"));
+        }
+        if slots.iter().any(|s| matches!(s, Slot::Given(None))) {
+            return Err(
+                "the mode is given by stiffness and damping, not by frequency and \
+                        damping ratio"
+                    .to_string(),
+            );
+        }
+        Ok(slots)
+    }
+}
 
 /// The parameter with key `key`.
 #[must_use]
@@ -158,20 +397,27 @@ pub fn parameter(key: &str) -> Option<Parameter> {
     PARAMETERS.iter().copied().find(|p| p.key == key)
 }
 
+/// The parameter with key `key`, or the typed error naming it.
+fn known(key: &str) -> Result<Parameter, CalibrationError> {
+    parameter(key).ok_or_else(|| CalibrationError::UnknownParameter(key.to_string()))
+}
+
 /// Why a calibration could not run.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CalibrationError {
-    /// An unknown parameter key.
-    #[error("unknown calibration parameter `{0}`")]
+    /// An unknown parameter key; the message lists the valid ones
+    /// ([`PARAMETERS`]).
+    #[error("unknown calibration parameter `{0}`: expected one of {keys}", keys = known_keys())]
     UnknownParameter(String),
-    /// The model has no such mode or segment to set.
+    /// The family has no such value to set: no mode in that role
+    /// ([`ModeRole`]), no segment on sleepers, no irregularity spectrum.
     #[error("parameter `{key}` does not apply to this model: {reason}")]
     NotApplicable {
         /// The key.
         key: String,
         /// Why.
-        reason: &'static str,
+        reason: String,
     },
     /// A run or the model failed.
     #[error(transparent)]
@@ -212,20 +458,6 @@ fn evaluate_in_parallel<T: Sync, R: Send>(
     Ok(pool.install(|| items.par_iter().map(f).collect()))
 }
 
-fn mode<'a>(
-    modes: &'a mut [railwear_model::ModeSpec],
-    name: &str,
-    key: &str,
-) -> Result<&'a mut railwear_model::ModeSpec, CalibrationError> {
-    modes
-        .iter_mut()
-        .find(|m| m.name == name)
-        .ok_or(CalibrationError::NotApplicable {
-            key: key.to_string(),
-            reason: "the model has no mode of that name",
-        })
-}
-
 /// A model family's parameters: the model and the device E7 installs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Family {
@@ -235,119 +467,48 @@ pub struct Family {
     pub device: DeviceSpec,
 }
 
-/// Sets parameter `key` of `family` to `value`.
+/// Sets parameter `key` of `family` to `value` (in the units of its
+/// [`Target`]; every value the target covers).
 ///
 /// # Errors
-/// [`CalibrationError`] for an unknown key or one that does not apply.
+/// [`CalibrationError::UnknownParameter`] for a key not in [`PARAMETERS`];
+/// [`CalibrationError::NotApplicable`] naming the key when the family has
+/// nothing to set (no mode in that role, no segment on sleepers, no
+/// irregularity spectrum).
 pub fn set(family: &mut Family, key: &str, value: f64) -> Result<(), CalibrationError> {
-    let m = &mut family.model;
-    match key {
-        "wheelset.radius" => m.wheelset.radius = value,
-        "wheelset.load" => m.wheelset.load = value,
-        "bending.mass" => mode(&mut m.wheelset.vertical, "w", key)?.mass = value,
-        "bending.frequency" => mode(&mut m.wheelset.vertical, "w", key)?.frequency = Some(value),
-        "torsion.inertia" => mode(&mut m.wheelset.torsional, "phi", key)?.mass = value,
-        "unsprung.mass" => mode(&mut m.wheelset.vertical, "u", key)?.mass = value,
-        "unsprung.frequency" => mode(&mut m.wheelset.vertical, "u", key)?.frequency = Some(value),
-        "unsprung.damping_ratio" => {
-            mode(&mut m.wheelset.vertical, "u", key)?.damping_ratio = Some(value);
+    for slot in slots(family, &known(key)?)? {
+        match slot {
+            Slot::Value(v) => *v = value,
+            Slot::Given(v) => *v = Some(value),
         }
-        "track.mass" => m.track.segments.iter_mut().for_each(|s| s.mass = value),
-        "track.stiffness" => m
-            .track
-            .segments
-            .iter_mut()
-            .for_each(|s| s.stiffness = value),
-        "track.damping" => m.track.segments.iter_mut().for_each(|s| s.damping = value),
-        "track.sleeper_spacing" => {
-            for s in &mut m.track.segments {
-                if let Support::Sleepers { spacing, .. } = &mut s.support {
-                    *spacing = value;
-                }
-            }
-        }
-        "contact.stiffness" => m.contact.stiffness = value,
-        "creep.f11" => m.creep.f11 = value,
-        "creep.friction" => m.creep.friction = value,
-        "creep.preload_ratio" => m.creep.preload_ratio = value,
-        "irregularity.wavelength_max" => match &mut m.irregularity {
-            IrregularitySpec::Spectrum { wavelength_max, .. } => *wavelength_max = value,
-            _ => {
-                return Err(CalibrationError::NotApplicable {
-                    key: key.to_string(),
-                    reason: "the irregularity is not a spectrum",
-                });
-            }
-        },
-        "device.damping_max" => family.device.damping_max = value,
-        "device.time_constant" => family.device.time_constant = value,
-        _ => return Err(CalibrationError::UnknownParameter(key.to_string())),
     }
     Ok(())
 }
 
-/// Reads parameter `key` of `family`.
+/// Reads parameter `key` of `family` (the first value its [`Target`]
+/// covers).
 ///
 /// # Errors
 /// As [`set`].
 pub fn get(family: &Family, key: &str) -> Result<f64, CalibrationError> {
+    let p = known(key)?;
     let mut probe = family.clone();
-    let m = &family.model;
-    let find = |modes: &[railwear_model::ModeSpec], name: &str| {
-        modes
-            .iter()
-            .find(|x| x.name == name)
-            .cloned()
-            .ok_or(CalibrationError::NotApplicable {
-                key: key.to_string(),
-                reason: "the model has no mode of that name",
-            })
+    let value = match slots(&mut probe, &p)?.into_iter().next() {
+        Some(Slot::Value(v)) => *v,
+        Some(Slot::Given(v)) => v.unwrap_or(f64::NAN),
+        None => f64::NAN,
     };
-    let seg = m
-        .track
-        .segments
-        .first()
-        .ok_or(CalibrationError::NotApplicable {
-            key: key.to_string(),
-            reason: "the track has no segment",
-        })?;
-    let value = match key {
-        "wheelset.radius" => m.wheelset.radius,
-        "wheelset.load" => m.wheelset.load,
-        "bending.mass" => find(&m.wheelset.vertical, "w")?.mass,
-        "bending.frequency" => find(&m.wheelset.vertical, "w")?
-            .frequency
-            .unwrap_or(f64::NAN),
-        "torsion.inertia" => find(&m.wheelset.torsional, "phi")?.mass,
-        "unsprung.mass" => find(&m.wheelset.vertical, "u")?.mass,
-        "unsprung.frequency" => find(&m.wheelset.vertical, "u")?
-            .frequency
-            .unwrap_or(f64::NAN),
-        "unsprung.damping_ratio" => find(&m.wheelset.vertical, "u")?
-            .damping_ratio
-            .unwrap_or(f64::NAN),
-        "track.mass" => seg.mass,
-        "track.stiffness" => seg.stiffness,
-        "track.damping" => seg.damping,
-        "track.sleeper_spacing" => match seg.support {
-            Support::Sleepers { spacing, .. } => spacing,
-            Support::Continuous => f64::NAN,
-        },
-        "contact.stiffness" => m.contact.stiffness,
-        "creep.f11" => m.creep.f11,
-        "creep.friction" => m.creep.friction,
-        "creep.preload_ratio" => m.creep.preload_ratio,
-        "irregularity.wavelength_max" => match &m.irregularity {
-            IrregularitySpec::Spectrum { wavelength_max, .. } => *wavelength_max,
-            _ => f64::NAN,
-        },
-        "device.damping_max" => family.device.damping_max,
-        "device.time_constant" => family.device.time_constant,
-        _ => return Err(CalibrationError::UnknownParameter(key.to_string())),
-    };
-    // Keep `set` and `get` in step: setting what was read must change nothing.
-    set(&mut probe, key, value)?;
     Ok(value)
+}
+
+/// The values parameter `p` covers in `family`, or the error naming its key.
+fn slots<'a>(family: &'a mut Family, p: &Parameter) -> Result<Vec<Slot<'a>>, CalibrationError> {
+    p.target
+        .slots(family)
+        .map_err(|reason| CalibrationError::NotApplicable {
+            key: p.key.to_string(),
+            reason,
+        })
 }
 
 /// How far each claim is past its criterion (positive: holds), in the
@@ -600,7 +761,7 @@ pub fn calibrate(
     let params: Vec<Parameter> = spec
         .keys
         .iter()
-        .map(|k| parameter(k).ok_or_else(|| CalibrationError::UnknownParameter(k.clone())))
+        .map(|k| known(k))
         .collect::<Result<_, _>>()?;
     let x0: Vec<f64> = params
         .iter()
@@ -728,7 +889,7 @@ pub fn sensitivity(
     let mut moved: Vec<(f64, Family)> = vec![(f64::NAN, family.clone())];
     let mut values = Vec::with_capacity(keys.len());
     for key in keys {
-        let p = parameter(key).ok_or_else(|| CalibrationError::UnknownParameter(key.clone()))?;
+        let p = known(key)?;
         let value = get(family, key)?;
         let step = 0.1 * (p.upper - p.lower);
         for v in [(value - step).max(p.lower), (value + step).min(p.upper)] {
