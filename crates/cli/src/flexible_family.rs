@@ -31,6 +31,7 @@ use railwear_model::flexible::{
 };
 use railwear_model::measures::Spectrum;
 use railwear_model::{Eigenmode, ModeKind};
+use railwear_paper::catalogue::E7_BANDS;
 use railwear_paper::claims::{ClaimId, ClaimResult, FlexibleClaimRuns, evaluate_flexible};
 use railwear_paper::figures::{Figure, Marker, save};
 use railwear_sim::{IntegratorSpec, OptimiseOutput, RunOutput, Scenario, optimise_gain};
@@ -199,7 +200,7 @@ pub fn study_into(
     if let Some(o) = f3_scenario.optimise.as_mut() {
         o.max_evaluations = F3_EVALUATIONS;
     }
-    let f3 = optimise_gain(&f3_scenario, &mut |_, _, _| {}).map_err(Failure::run)?;
+    let f3 = optimise_gain(&f3_scenario, &E7_BANDS, &mut |_, _, _| {}).map_err(Failure::run)?;
     let cut = f3.case("semi-active").map_or(0.0, |c| c.max_reduction);
     let full: Vec<usize> = f3_scenario
         .model
@@ -243,7 +244,7 @@ pub fn study_into(
         {
             g.sleepers = sleepers.clone();
         }
-        let out = optimise_gain(&s, &mut |_, _, _| {}).map_err(Failure::run)?;
+        let out = optimise_gain(&s, &E7_BANDS, &mut |_, _, _| {}).map_err(Failure::run)?;
         f3_variants.push(variant(layout, sleepers, &out));
     }
     write_file(
@@ -318,7 +319,7 @@ fn mechanisms(
 }
 
 fn load(name: &str) -> Result<Scenario, Failure> {
-    Scenario::builtin(name)
+    railwear_paper::catalogue::builtin(name)
         .ok_or_else(|| Failure::run(anyhow!("the built-in scenario {name} is missing")))
 }
 
