@@ -26,8 +26,7 @@ use std::path::Path;
 use anyhow::anyhow;
 use railwear_methods::Method;
 use railwear_model::flexible::{
-    DampingModel, FlexibleTrack, FormulationSpec, ReceptancePoint, SupportLayout, frequency_grid,
-    receptance,
+    DampingModel, FlexibleTrack, FormulationSpec, ReceptancePoint, frequency_grid, receptance,
 };
 use railwear_model::measures::Spectrum;
 use railwear_model::{Eigenmode, ModeKind};
@@ -103,7 +102,9 @@ pub struct FlexibleFamily {
     pub f3: OptimiseOutput,
     /// F3's semi-active cut of the window max of |w| [-].
     pub f3_max_reduction: f64,
-    /// Whether the cut reaches C5's threshold.
+    /// Whether C5 holds on this track: the cut reaches C5's threshold and
+    /// the long waves are cut more than the short ones (its entry in
+    /// `claims`).
     pub c5_holds: bool,
     /// TRACK.md F3's variants of the device layout, each with its own gain.
     pub f3_variants: Vec<LayoutVariant>,
@@ -181,13 +182,9 @@ pub fn study_into(
         f2.push(speed_result(dir, &s, &out, peak_hz)?);
         f2_runs.push((s, out));
     }
-    progress("flexible F2 (flexible-f2 on its continuously supported twin)");
+    progress("flexible F2 (flexible-f2-continuous, the continuously supported twin)");
     let (e4_scenario, e4) = &f2_runs[0];
-    let mut twin = e4_scenario.clone();
-    twin.name = format!("{}-continuous", e4_scenario.name);
-    if let Some(spec) = twin.model.track.flexible.as_mut() {
-        spec.support = SupportLayout::Continuous;
-    }
+    let twin = load("flexible-f2-continuous")?;
     let e3 = railwear_sim::run_scenario(&twin, None).map_err(Failure::run)?;
     let f2_continuous = speed_result(dir, &twin, &e3, peak_hz)?;
 
@@ -267,6 +264,9 @@ pub fn study_into(
         torsion_frequency: torsion_hz,
         f3: &f3,
     });
+    let c5_holds = claims
+        .iter()
+        .any(|(id, r)| *id == ClaimId::C5 && r.holds);
     let family = FlexibleFamily {
         midspan_peak_hz: peak_hz,
         pinned_pinned_offset: (peak_hz - PINNED_PINNED_0_6_M) / PINNED_PINNED_0_6_M,
@@ -276,7 +276,7 @@ pub fn study_into(
         f2_continuous,
         claims,
         f3_max_reduction: cut,
-        c5_holds: cut >= C5_REDUCTION,
+        c5_holds,
         f3_variants,
         f3,
     };
@@ -425,7 +425,7 @@ fn report_section(f: &FlexibleFamily, f3_scenario: &Scenario) -> String {
          | run | v [m/s] | mean abs(w) [N] | max abs(w) [N] | dominant 0.02-0.2 m [mm] | nearest mechanism | torsion / pinned-pinned / sleeper [mm] |\n\
          |---|---|---|---|---|---|---|\n",
     );
-    for r in &f.f2 {
+    for r in f.f2.iter().chain(std::iter::once(&f.f2_continuous)) {
         let _ = writeln!(
             md,
             "| {} | {} | {:.4} | {:.4} | {} | {} | {:.0} / {:.0} / {:.0} |",
@@ -482,6 +482,28 @@ fn report_section(f: &FlexibleFamily, f3_scenario: &Scenario) -> String {
             v.gain,
             100.0 * v.max_reduction,
             100.0 * v.mean_reduction
+        );
+    }
+    md.push_str(
+        "\nThe claims on this family, with the lumped families' criteria (`claims.json`, \
+         preset `flexible`): `flexible-f2` on the discrete sleepers in E4's role, \
+         `flexible-f2-continuous` (the same track with its pads, sleepers and ballast \
+         smeared along the rail) in E3's, F3 in E7's; C4's runs at a tenth of the \
+         irregularity have no flexible counterpart.\n\n\
+         | claim | value | holds | measured beside it |\n|---|---|---|---|\n",
+    );
+    for (id, r) in &f.claims {
+        let details: Vec<String> = r
+            .details
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.4}"))
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {id} | {:.4} | {} | {} |",
+            r.value,
+            if r.holds { "yes" } else { "no" },
+            details.join(", ")
         );
     }
     let _ = writeln!(

@@ -68,6 +68,11 @@ pub fn run(dir: &Path, families: &[String]) -> Result<(), Failure> {
     let flexible_files = std::fs::read_dir(&flexible_dir)
         .map_err(|e| Failure::run(anyhow!(e)))?
         .count();
+    // The flexible family's claims join the lumped families' in claims.json.
+    let mut claims = result.claims.clone();
+    railwear_paper::claims::add_results(&mut claims, flexible.claims.clone());
+    let json = railwear_paper::claims_json(&claims).map_err(|e| Failure::run(anyhow!(e)))?;
+    write_file(&staged.path().join("claims.json"), json.as_bytes()).map_err(Failure::run)?;
     let report_path = staged.path().join("REPORT.md");
     let mut report = std::fs::read_to_string(&report_path).map_err(|e| Failure::run(anyhow!(e)))?;
     report.push_str(&growth_section(&study, &growth));
@@ -81,7 +86,7 @@ pub fn run(dir: &Path, families: &[String]) -> Result<(), Failure> {
         result.files.len() + growth_files + flexible_files,
         dir.display()
     );
-    for c in &result.claims {
+    for c in &claims {
         let values: Vec<String> = c
             .results
             .iter()

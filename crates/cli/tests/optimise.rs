@@ -164,4 +164,36 @@ fn reproduce_adds_the_growth_and_flexible_sections() {
         stdout.contains("flexible: mid-span receptance peak"),
         "{stdout}"
     );
+    // claims.json carries the flexible family's C1-C3, C5, C6 (not C4),
+    // the same results as flexible/summary.json, C5's the F3 verdict, and
+    // a claim's held_by names the flexible family exactly when it holds there.
+    assert!(out.join("flexible/f2_spectrum_f2-continuous.png").is_file());
+    let claims: Value =
+        serde_json::from_str(&fs::read_to_string(out.join("claims.json")).unwrap()).unwrap();
+    let listed = flexible["claims"].as_array().unwrap();
+    let mut on_flexible = Vec::new();
+    for c in claims["claims"].as_array().unwrap() {
+        let id = c["id"].as_str().unwrap();
+        let Some(r) = c["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["preset"] == "flexible")
+        else {
+            continue;
+        };
+        on_flexible.push(id.to_string());
+        let same = listed.iter().find(|p| p[0] == id).unwrap();
+        assert_eq!(&same[1], r, "{id}");
+        let held = c["held_by"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|h| h == "flexible");
+        assert_eq!(held, r["holds"].as_bool().unwrap(), "{id}");
+        assert!(flexible_part.contains(&format!("| {id} | ")), "{id}");
+    }
+    assert_eq!(on_flexible, ["C1", "C2", "C3", "C5", "C6"]);
+    let c5 = listed.iter().find(|p| p[0] == "C5").unwrap();
+    assert_eq!(c5[1]["holds"], flexible["c5_holds"]);
 }

@@ -20,6 +20,7 @@
 use std::path::Path;
 
 use railwear_methods::Method;
+use railwear_model::flexible::SupportLayout;
 use railwear_model::{DeviceSpec, IrregularitySpec, ModelSpec, presets};
 use railwear_sim::{IntegratorSpec, OptimiseSpec, RunSpec, Scenario, SimError, WaveBands};
 
@@ -37,7 +38,7 @@ pub const E7_BANDS: WaveBands = WaveBands::new(LONG_WAVES, SHORT_WAVES_SPLIT);
 /// [`presets::NAMES`]) its E4 run under the family's name, and E3 to E7
 /// (E7's passive reference as `-e7-passive`); and the flexible track's
 /// experiments (TRACK.md section 5).
-pub const SCENARIOS: [&str; 32] = [
+pub const SCENARIOS: [&str; 33] = [
     "paper",
     "paper-e3",
     "paper-e4",
@@ -68,6 +69,7 @@ pub const SCENARIOS: [&str; 32] = [
     "extended-defaults-e7-passive",
     "flexible-f1",
     "flexible-f2",
+    "flexible-f2-continuous",
     "flexible-f2-39",
     "flexible-f3",
 ];
@@ -147,15 +149,28 @@ pub const FLEXIBLE_WINDOW: [f64; 2] = [0.6, 2.1];
 /// The flexible track's time-domain experiments (TRACK.md section 5):
 /// `flexible-f2` at 15 m/s, `flexible-f2-39` at 39 m/s (140 km/h), the
 /// `flexible` preset's extended wheelset and DB irregularity on TRACK.md's
-/// track; `flexible-f3` the 15 m/s run with a semi-active device under every
-/// sleeper of the window, its acceleration-feedback gain optimised by MCS.
+/// track; `flexible-f2-continuous` the 15 m/s run on the constant-stiffness
+/// twin (the support smeared along the rail: E3's role for claims C1, C2
+/// and C6); `flexible-f3` the 15 m/s run with a semi-active device under
+/// every sleeper of the window, its acceleration-feedback gain optimised by
+/// MCS.
 fn flexible_experiment(name: &str) -> Option<Scenario> {
+    let mut support = SupportLayout::Sleepers;
     let (speed, devices, description) = match name {
         "flexible-f2" => (
             15.0,
             false,
             "F2 (TRACK.md 5): the flexible track (full FE) at 15 m/s, DB irregularity",
         ),
+        "flexible-f2-continuous" => {
+            support = SupportLayout::Continuous;
+            (
+                15.0,
+                false,
+                "F2's constant-stiffness twin: flexible-f2 with the pads, sleepers and ballast \
+                 smeared along the rail (support = \"continuous\"), E3's role for C1, C2, C6",
+            )
+        }
         "flexible-f2-39" => (
             39.0,
             false,
@@ -174,6 +189,7 @@ fn flexible_experiment(name: &str) -> Option<Scenario> {
     let spec = model.track.flexible.as_mut()?;
     spec.bays = FLEXIBLE_BAYS;
     spec.elements_per_bay = FLEXIBLE_ELEMENTS_PER_BAY;
+    spec.support = support;
     let [a, b] = FLEXIBLE_WINDOW;
     let duration = b / speed;
     let mut run = RunSpec::default();

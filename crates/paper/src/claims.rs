@@ -658,6 +658,44 @@ pub const C3_BAND: [f64; 2] = SHORT_WAVES;
 mod tests {
     use super::*;
 
+    /// A further family's results join each claim after its own: a result
+    /// that holds adds its family to `held_by` and makes the claim hold; one
+    /// that does not changes neither; a claim with no new result (C4 on the
+    /// flexible track) is left as it was.
+    #[test]
+    fn added_results_update_who_holds_each_claim() {
+        let claim = |id, holds: bool| Claim {
+            id,
+            paper: String::new(),
+            quantity: String::new(),
+            criterion: String::new(),
+            results: vec![result("paper", 1.0, holds, vec![])],
+            held_by: if holds { vec!["paper".into()] } else { vec![] },
+            holds,
+            note: String::new(),
+        };
+        let mut claims = vec![
+            claim(ClaimId::C1, false),
+            claim(ClaimId::C3, true),
+            claim(ClaimId::C4, false),
+        ];
+        add_results(
+            &mut claims,
+            vec![
+                (ClaimId::C1, result("flexible", 2.5, true, vec![])),
+                (ClaimId::C3, result("flexible", 0.2, false, vec![])),
+            ],
+        );
+        assert!(claims[0].holds);
+        assert_eq!(claims[0].held_by, ["flexible"]);
+        assert_eq!(claims[0].results.len(), 2);
+        assert_eq!(claims[1].held_by, ["paper"]);
+        assert!(claims[1].holds);
+        assert_eq!(claims[1].results[1].preset, "flexible");
+        assert_eq!(claims[2].results.len(), 1);
+        assert!(!claims[2].holds);
+    }
+
     /// Quantities with every claim's criterion met by a factor `f` (> 1:
     /// holds, < 1: fails), the others at unity.
     fn quantities(f: f64) -> ClaimQuantities {

@@ -17,4 +17,4 @@ mod report;
 pub use atomic::{AtomicFile, write_atomic};
 pub use claims::{Claim, ClaimResult, claims, evaluate};
 pub use experiments::{ExperimentOptions, Experiments, run_family};
-pub use report::{FIGURES, ReproduceError, Reproduction, reproduce};
+pub use report::{FIGURES, ReproduceError, Reproduction, claims_json, reproduce};

@@ -438,6 +438,14 @@ pub const FIGURES: [&str; 12] = [
     "spectrum_e7",
 ];
 
+/// The text of `claims.json`: `{"claims": [...]}`, pretty-printed.
+///
+/// # Errors
+/// A value serde_json cannot write.
+pub fn claims_json(claims: &[Claim]) -> Result<String, serde_json::Error> {
+    serde_json::to_string_pretty(&serde_json::json!({ "claims": claims }))
+}
+
 /// Runs the reproduction into `out` (created if needed) for `families`.
 /// `progress(label, done, total)` reports each step.
 ///
@@ -466,8 +474,7 @@ pub fn reproduce(
         progress(&format!("{} figures", e.family), 0, 1);
         family_outputs(&mut w, e)?;
     }
-    let json = serde_json::json!({ "claims": claims });
-    let text = serde_json::to_string_pretty(&json).map_err(|e| ReproduceError::Io {
+    let text = claims_json(&claims).map_err(|e| ReproduceError::Io {
         path: out.join("claims.json"),
         message: e.to_string(),
     })?;
