@@ -308,7 +308,7 @@ pub fn c5_margin(semi_active: &Case) -> f64 {
 /// One claim evaluated on one model family.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClaimResult {
-    /// The family (`paper` or `extended`).
+    /// The family (`paper`, `extended`, or `flexible` for the flexible track).
     pub preset: String,
     /// The measured value of the claim's quantity.
     pub value: f64,
