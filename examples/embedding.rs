@@ -40,7 +40,7 @@
 //! maximum by about 40 % (the window maximum is set by ~300 Hz torsional
 //! peaks that a 1 kHz loop and a current lag of milliseconds cannot follow).
 
-use railwear_model::NamedSignals;
+use railwear::model::NamedSignals;
 use std::error::Error;
 use std::sync::Arc;
 

@@ -24,7 +24,7 @@
 //!
 //! SI units throughout: time \[s\], positions \[m\], forces \[N\], currents \[A\].
 
-use railwear_model::NamedSignals;
+use railwear::model::NamedSignals;
 use std::error::Error;
 use std::time::Instant;
 

@@ -109,7 +109,9 @@ def growth_study(study: str | os.PathLike[str]) -> str:
     """A growth study's full TOML text (a shipped name, TOML text or a path)."""
 
 class Plant:
-    """The wheelset/track plant of MODEL.md built from a scenario's model."""
+    """The wheelset/track plant of MODEL.md built from a scenario's model: the
+    lumped track, or the flexible track (TRACK.md; full FE or modal) when the
+    model has ``[model.track.flexible]``."""
 
     def __init__(self, scenario: Scenario | str | os.PathLike[str] | dict[str, Any]) -> None: ...
     @property
@@ -119,16 +121,20 @@ class Plant:
     @property
     def input_names(self) -> list[str]: ...
     @property
+    def device_sleepers(self) -> list[int]:
+        """The sleepers j carrying a device on the flexible track (empty on the lumped one)."""
+    @property
     def speed(self) -> float:
         """Vehicle speed v [m/s]."""
     def state_scales(self) -> FloatArray:
         """Typical magnitude of each state, in the states' units."""
     def equilibrium(self, t: float = 0.0) -> FloatArray:
-        """The static equilibrium at time t [s] (RunError when Newton does not converge)."""
+        """The static equilibrium at time t [s] (RunError when Newton does not converge;
+        on the flexible track only at t = 0)."""
     def outputs(self, t: float, y: npt.ArrayLike) -> FloatArray:
         """Every output at time t [s] and state y."""
     def stop_times(self, t0: float, t_end: float) -> list[float]:
-        """Segment boundary crossings [s] in (t0, t_end]."""
+        """Segment boundary (lumped) or rail node (flexible) crossings [s] in (t0, t_end]."""
     def run(
         self,
         integrator: str | None = None,
@@ -171,17 +177,21 @@ class Run:
     def output_names(self) -> list[str]: ...
     @property
     def current_demand(self) -> float:
-        """The held current demand i_des [A]."""
+        """The held current demand i_des [A] (flexible track: of its one external device)."""
+    @property
+    def current_demands(self) -> list[float]:
+        """The held demands i_des [A], one per external device (in input_names' order)."""
     def __getitem__(self, name: str) -> float: ...
     def advance_to(self, t: float) -> None:
         """Integrates to time t [s], landing on it exactly."""
     def set_current_demand(self, value: float, device: int | None = None) -> None:
-        """Holds the current demand i_des [A] and restarts the integrator."""
+        """Holds the current demand i_des [A] and restarts the integrator
+        (flexible track: device is a sleeper j; None sets every external device)."""
     def statistics(self) -> dict[str, int]:
         """The integrator's work so far."""
     def control(
         self,
-        law: Callable[[float, FloatArray], float],
+        law: Callable[[float, FloatArray], float | Sequence[float]],
         period: float,
         until: float,
         monitor: int = 1,

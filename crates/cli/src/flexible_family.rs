@@ -264,9 +264,7 @@ pub fn study_into(
         torsion_frequency: torsion_hz,
         f3: &f3,
     });
-    let c5_holds = claims
-        .iter()
-        .any(|(id, r)| *id == ClaimId::C5 && r.holds);
+    let c5_holds = claims.iter().any(|(id, r)| *id == ClaimId::C5 && r.holds);
     let family = FlexibleFamily {
         midspan_peak_hz: peak_hz,
         pinned_pinned_offset: (peak_hz - PINNED_PINNED_0_6_M) / PINNED_PINNED_0_6_M,

@@ -5,40 +5,93 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use railwear_methods::Method;
 use railwear_model::{ControllerSpec, NamedSignals, Plant};
-use railwear_ode::{Integrator, OdeSystem};
-use railwear_sim::{IntegratorSpec, Scenario};
+use railwear_ode::Integrator;
+use railwear_sim::{IntegratorSpec, Scenario, ScenarioPlant};
 
 use crate::convert;
 use crate::errors;
 use crate::scenario::load;
 use crate::simulate::{Simulation, method};
 
-/// The wheelset/track plant of MODEL.md built from a scenario's model: an
-/// ODE system with named states, inputs and outputs.
+/// The wheelset/track plant of MODEL.md built from a scenario's model (the
+/// lumped track, or the flexible track of TRACK.md when the model has
+/// `[model.track.flexible]`, full FE or modal as its `formulation` says):
+/// an ODE system with named states, inputs and outputs.
 #[pyclass(name = "Plant", module = "railwear", frozen)]
 pub struct PyPlant {
-    plant: Plant,
+    plant: ScenarioPlant,
     scenario: Scenario,
+}
+
+impl PyPlant {
+    /// The devices whose current demand is an input (an external
+    /// controller): segments (0-based) of the lumped track, sleepers `j` of
+    /// the flexible one.
+    fn external_devices(&self) -> Vec<usize> {
+        let external =
+            |d: &railwear_model::DeviceSpec| matches!(d.controller, ControllerSpec::External);
+        match &self.scenario.model.track.flexible {
+            None => self
+                .scenario
+                .model
+                .track
+                .segments
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.device.as_ref().is_some_and(external))
+                .map(|(i, _)| i)
+                .collect(),
+            Some(f) => {
+                let mut sleepers: Vec<usize> = f
+                    .devices
+                    .iter()
+                    .filter(|g| external(&g.device))
+                    .flat_map(|g| g.sleepers.iter().copied())
+                    .collect();
+                sleepers.sort_unstable();
+                sleepers
+            }
+        }
+    }
 }
 
 fn array<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_vec(py, v)
 }
 
+/// The flexible track's equilibrium is solved with the wheel at its start:
+/// a run from it starts at `t0 = 0`.
+fn check_start(py: Python<'_>, plant: &ScenarioPlant, t0: f64) -> PyResult<()> {
+    if matches!(plant, ScenarioPlant::Flexible(_)) && t0 != 0.0 {
+        return Err(errors::input(
+            py,
+            format!(
+                "t0 = {t0:?}: on the flexible track the static equilibrium is solved with the wheel at its start, t0 = 0 (give a state y0 to start elsewhere)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// A state vector from Python, checked against the plant's dimension.
 fn state_vector(
     py: Python<'_>,
-    plant: &Plant,
+    plant: &ScenarioPlant,
     y: &PyReadonlyArray1<'_, f64>,
 ) -> PyResult<Vec<f64>> {
     let y = y.as_slice().map_err(|e| errors::input(py, e))?;
     if y.len() != plant.dim() {
+        let names = plant.state_names();
+        let listed = if names.len() > 40 {
+            format!("{}, ...", names[..40].join(", "))
+        } else {
+            names.join(", ")
+        };
         return Err(errors::input(
             py,
             format!(
-                "state: expected {} values (the states {}), got {}",
+                "state: expected {} values (the states {listed}), got {}",
                 plant.dim(),
-                plant.state_names().join(", "),
                 y.len()
             ),
         ));
@@ -55,18 +108,16 @@ impl PyPlant {
         let loaded = load(scenario)?;
         let source = crate::scenario::source(scenario, &loaded);
         let scenario = loaded;
-        if scenario.model.track.flexible.is_some() {
-            // The stepping API wraps the lumped plant; building it here
-            // would silently drop the scenario's flexible track.
-            return Err(errors::input(
-                py,
-                format!(
-                    "{source} has a flexible track ([model.track.flexible]): railwear.Plant and railwear.Run step the lumped plant only; run it whole with railwear.simulate"
-                ),
-            ));
-        }
-        let plant = Plant::new(&scenario.model)
-            .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?;
+        let plant = if scenario.model.track.flexible.is_some() {
+            // Placed and tabulated for the scenario's run, as `simulate` builds it.
+            ScenarioPlant::new(&scenario)
+                .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?
+        } else {
+            ScenarioPlant::Lumped(Box::new(
+                Plant::new(&scenario.model)
+                    .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?,
+            ))
+        };
         Ok(Self { plant, scenario })
     }
 
@@ -80,17 +131,36 @@ impl PyPlant {
     /// `dh` [m/s], `dk_t` [N/m], `k_t` [N/m], `N` [N], `delta` [m], `T_c`
     /// [N], `s` [-], `w` [N] (abrasion rate -T eps), `W` [J/m] (wear number
     /// -T_c s), `F_act` [N], `i_act` [A], `i_des` [A], `ddz_t` [m/s^2],
-    /// `z_wheel` [m], `contact_loss` (1 when N = 0), `segment` (index).
+    /// `z_wheel` [m], `contact_loss` (1 when N = 0), `segment` (index). On
+    /// the flexible track: the states, `T`, `eps`, `xi`, `x_w` [m], `h`,
+    /// `dh`, `N`, `delta`, `T_c`, `s`, `w`, `W`, `w_c` [m] (rail deflection
+    /// under the wheel), `dw_c` [m/s], `z_wheel`, `contact_loss`, then per
+    /// device `F_act[j]` [N], `i_des[j]` [A], `ddz_s[j]` [m/s^2].
     #[getter]
     fn output_names(&self) -> Vec<String> {
         self.plant.output_names().to_vec()
     }
 
     /// Input names: `h` [m], `dh` [m/s], `dk_t` [N/m], and `i_des` [A] when a
-    /// device takes an external current demand.
+    /// device takes an external current demand; on the flexible track
+    /// `i_des[j]` for each device with an external controller.
     #[getter]
     fn input_names(&self) -> Vec<String> {
-        self.plant.input_names().to_vec()
+        match &self.plant {
+            ScenarioPlant::Lumped(p) => p.input_names().to_vec(),
+            _ => self
+                .external_devices()
+                .iter()
+                .map(|j| format!("i_des[{j}]"))
+                .collect(),
+        }
+    }
+
+    /// The sleepers `j` that carry a device on the flexible track, in the
+    /// order of their states (empty on the lumped track).
+    #[getter]
+    fn device_sleepers(&self) -> Vec<usize> {
+        self.plant.device_sleepers()
     }
 
     /// Vehicle speed v [m/s].
@@ -107,8 +177,10 @@ impl PyPlant {
 
     /// The static equilibrium at time `t` [s]: velocities zero, the
     /// displacements balancing the static load (where every run starts).
+    /// On the flexible track only at `t = 0` (the wheel at its start).
     #[pyo3(signature = (t = 0.0))]
     fn equilibrium<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        check_start(py, &self.plant, t)?;
         let y = self.plant.equilibrium(t).map_err(|e| errors::run(py, e))?;
         Ok(array(py, y))
     }
@@ -129,8 +201,9 @@ impl PyPlant {
         Ok(array(py, out))
     }
 
-    /// The times [s] in (t0, t_end] where the wheel crosses a segment
-    /// boundary (where the right-hand side jumps).
+    /// The times [s] in (t0, t_end] where the right-hand side jumps: the
+    /// wheel crossing a segment boundary (lumped track) or a rail node
+    /// (flexible track).
     fn stop_times(&self, t0: f64, t_end: f64) -> Vec<f64> {
         self.plant.stop_times(t0, t_end)
     }
@@ -160,8 +233,8 @@ impl PyPlant {
 /// The integrator of a run. CVODE holds raw SUNDIALS pointers that may not
 /// move between threads: it steps with the GIL held; the others release it.
 enum Stepper {
-    Portable(Box<dyn Integrator<Plant> + Send>),
-    Local(Box<dyn Integrator<Plant>>),
+    Portable(Box<dyn Integrator<ScenarioPlant> + Send>),
+    Local(Box<dyn Integrator<ScenarioPlant>>),
 }
 
 impl Stepper {
@@ -173,18 +246,18 @@ impl Stepper {
                 railwear_implicit_euler::ImplicitEuler::new(options),
             )),
             // Whatever `Method` builds (CVODE, or a method added later).
-            other => Self::Local(other.build::<Plant>(options)),
+            other => Self::Local(other.build::<ScenarioPlant>(options)),
         }
     }
 
-    fn get(&self) -> &dyn Integrator<Plant> {
+    fn get(&self) -> &dyn Integrator<ScenarioPlant> {
         match self {
             Self::Portable(i) => &**i,
             Self::Local(i) => &**i,
         }
     }
 
-    fn get_mut(&mut self) -> &mut dyn Integrator<Plant> {
+    fn get_mut(&mut self) -> &mut dyn Integrator<ScenarioPlant> {
         match self {
             Self::Portable(i) => &mut **i,
             Self::Local(i) => &mut **i,
@@ -195,7 +268,7 @@ impl Stepper {
     fn advance_to(
         &mut self,
         py: Python<'_>,
-        plant: &Plant,
+        plant: &ScenarioPlant,
         t: f64,
     ) -> Result<(), railwear_ode::OdeError> {
         match self {
@@ -216,9 +289,20 @@ impl Stepper {
 /// [state units], `dt` [s]).
 #[pyclass(module = "railwear", unsendable)]
 pub struct Run {
-    plant: Plant,
+    plant: ScenarioPlant,
     stepper: Stepper,
     out: Vec<f64>,
+    /// The devices whose demand is an input (see `PyPlant::external_devices`).
+    external: Vec<usize>,
+}
+
+/// A current demand from Python: one for every external device, or one
+/// per external device in order.
+enum Demand {
+    /// The same demand for all [A].
+    All(f64),
+    /// Device by device [A].
+    Each(Vec<f64>),
 }
 
 /// A run's integrator keywords as the caller gave them (`None`: the
@@ -290,6 +374,9 @@ impl Run {
                 format!("t0 = {t0:?} is out of range: expected a finite time [s]"),
             ));
         }
+        if y0.is_none() {
+            check_start(py, &plant, t0)?;
+        }
         let options = spec.options(&plant.state_scales());
         options
             .validate(plant.dim())
@@ -308,6 +395,7 @@ impl Run {
             plant,
             stepper,
             out,
+            external: p.external_devices(),
         })
     }
 
@@ -319,8 +407,113 @@ impl Run {
             .map_err(|e| errors::run(py, e))
     }
 
-    fn set_demand(&mut self, py: Python<'_>, value: f64) -> PyResult<()> {
-        self.plant.set_current_demand(value);
+    /// What a control law returned at `t` [s] as a demand: a current [A]
+    /// for every external device, or (flexible track) one per external
+    /// device in order; each finite.
+    fn law_demand(&self, py: Python<'_>, returned: &Bound<'_, PyAny>, t: f64) -> PyResult<Demand> {
+        let flexible = matches!(self.plant, ScenarioPlant::Flexible(_));
+        let demand = match returned.extract::<f64>() {
+            Ok(v) => Demand::All(v),
+            Err(_) if flexible => {
+                let each: Vec<f64> = returned.extract().map_err(|e| {
+                    errors::input(
+                        py,
+                        format!(
+                            "the control law must return a current [A] or one per external device ({}): {e}",
+                            self.external.len()
+                        ),
+                    )
+                })?;
+                if each.len() != self.external.len() {
+                    return Err(errors::input(
+                        py,
+                        format!(
+                            "the control law returned {} currents at t = {t} s: expected one per external device at sleepers {:?}",
+                            each.len(),
+                            self.external
+                        ),
+                    ));
+                }
+                Demand::Each(each)
+            }
+            Err(e) => {
+                return Err(errors::input(
+                    py,
+                    format!("the control law must return a current [A]: {e}"),
+                ));
+            }
+        };
+        let values = match &demand {
+            Demand::All(v) => std::slice::from_ref(v),
+            Demand::Each(v) => v.as_slice(),
+        };
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(errors::input(
+                py,
+                format!(
+                    "the control law returned {v:?} at t = {t} s: expected a finite current [A]"
+                ),
+            ));
+        }
+        Ok(demand)
+    }
+
+    /// The held demand of the flexible track's device at sleeper `j`.
+    fn demand_of(&self, py: Python<'_>, j: usize) -> PyResult<f64> {
+        match &self.plant {
+            ScenarioPlant::Flexible(p) => p
+                .device_sleepers()
+                .iter()
+                .position(|&s| s == j)
+                .map(|k| p.current_demands()[k])
+                .ok_or_else(|| errors::input(py, format!("no device at sleeper {j}"))),
+            _ => Err(errors::input(
+                py,
+                "the lumped track's devices sit on segments",
+            )),
+        }
+    }
+
+    /// Refuses a demand when no device takes one.
+    fn check_external(&self, py: Python<'_>) -> PyResult<()> {
+        if !self.external.is_empty() {
+            return Ok(());
+        }
+        Err(errors::input(
+            py,
+            match self.plant {
+                ScenarioPlant::Flexible(_) => {
+                    "the plant has no device with an external controller: give a device group \
+                     with controller = { kind = \"external\" } under [model.track.flexible]"
+                }
+                _ => {
+                    "the plant has no device with an external controller: install one with \
+                     Scenario.with_external_device(segment)"
+                }
+            },
+        ))
+    }
+
+    fn set_demand(&mut self, py: Python<'_>, demand: &Demand) -> PyResult<()> {
+        match (&mut self.plant, demand) {
+            (ScenarioPlant::Lumped(p), Demand::All(value)) => p.set_current_demand(*value),
+            (ScenarioPlant::Flexible(p), _) => {
+                for (k, &j) in self.external.iter().enumerate() {
+                    let value = match demand {
+                        Demand::All(v) => *v,
+                        Demand::Each(v) => v[k],
+                    };
+                    p.set_current_demand(j, value)
+                        .map_err(|e| errors::input(py, e))?;
+                }
+            }
+            _ => {
+                return Err(errors::input(
+                    py,
+                    "the lumped plant holds one current demand shared by its external devices: give one value",
+                ));
+            }
+        }
         self.stepper
             .get_mut()
             .restart(&self.plant)
@@ -338,23 +531,6 @@ impl Run {
         self.stepper
             .advance_to(py, &self.plant, t)
             .map_err(|e| errors::run(py, e))
-    }
-
-    /// Segments (0-based) whose device takes an external current demand.
-    fn external_devices(&self) -> Vec<usize> {
-        self.plant
-            .spec()
-            .track
-            .segments
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| {
-                s.device
-                    .as_ref()
-                    .is_some_and(|d| matches!(d.controller, ControllerSpec::External))
-            })
-            .map(|(i, _)| i)
-            .collect()
     }
 }
 
@@ -439,10 +615,12 @@ impl Run {
 
     /// Holds the current demand i_des [A] of the devices with an external
     /// controller (clamped to [0, i_max] by the device) from now on, and
-    /// restarts the integrator (the input jumps). `device`, when given, is
-    /// the segment (0-based) of the device meant; the plant holds one
-    /// demand, shared by all of its external devices, so it must then be
-    /// the only one.
+    /// restarts the integrator (the input jumps). On the lumped track
+    /// `device`, when given, is the segment (0-based) of the device meant;
+    /// the plant holds one demand, shared by all of its external devices,
+    /// so it must then be the only one. On the flexible track `device` is
+    /// the sleeper `j` of one device (see `Plant.device_sleepers`), and
+    /// without it every external device takes the demand.
     #[pyo3(signature = (value, device = None))]
     fn set_current_demand(
         &mut self,
@@ -458,33 +636,71 @@ impl Run {
                 ),
             ));
         }
-        let external = self.external_devices();
-        if external.is_empty() {
-            return Err(errors::input(
-                py,
-                "the plant has no device with an external controller: install one with \
-                 Scenario.with_external_device(segment)",
-            ));
-        }
-        if let Some(d) = device
-            && external != [d]
-        {
-            return Err(errors::input(
+        self.check_external(py)?;
+        let external = &self.external;
+        match (&self.plant, device) {
+            (ScenarioPlant::Flexible(_), Some(j)) => {
+                if !external.contains(&j) {
+                    return Err(errors::input(
+                        py,
+                        format!(
+                            "device {j}: the devices with an external controller sit at sleepers {external:?}"
+                        ),
+                    ));
+                }
+                let each = external
+                    .iter()
+                    .map(|&k| {
+                        if k == j {
+                            Ok(value)
+                        } else {
+                            self.demand_of(py, k)
+                        }
+                    })
+                    .collect::<PyResult<Vec<f64>>>()?;
+                self.set_demand(py, &Demand::Each(each))
+            }
+            (_, Some(d)) if external != &[d] => Err(errors::input(
                 py,
                 format!(
                     "device {d}: the devices with an external controller are on segments {external:?}, \
                      and the plant holds one demand shared by all of them: call \
                      set_current_demand(value) without device"
                 ),
-            ));
+            )),
+            _ => self.set_demand(py, &Demand::All(value)),
         }
-        self.set_demand(py, value)
     }
 
-    /// The held current demand i_des [A].
+    /// The held current demand i_des [A] (on the flexible track: of its one
+    /// external device; see `current_demands` for several).
     #[getter]
-    fn current_demand(&self) -> f64 {
-        self.plant.current_demand()
+    fn current_demand(&self, py: Python<'_>) -> PyResult<f64> {
+        match (&self.plant, self.external.as_slice()) {
+            (ScenarioPlant::Lumped(p), _) => Ok(p.current_demand()),
+            (_, [j]) => self.demand_of(py, *j),
+            _ => Err(errors::input(
+                py,
+                format!(
+                    "the plant has external devices at sleepers {:?}: read current_demands",
+                    self.external
+                ),
+            )),
+        }
+    }
+
+    /// The held current demands i_des [A], one per external device (in the
+    /// order of `input_names`; the lumped track's one shared demand).
+    #[getter]
+    fn current_demands(&self, py: Python<'_>) -> PyResult<Vec<f64>> {
+        match &self.plant {
+            ScenarioPlant::Lumped(p) => Ok(vec![p.current_demand(); self.external.len().min(1)]),
+            _ => self
+                .external
+                .iter()
+                .map(|&j| self.demand_of(py, j))
+                .collect(),
+        }
     }
 
     /// The integrator's work so far (steps, rejected steps, right-hand side
@@ -522,13 +738,7 @@ impl Run {
                 "monitor = 0 is out of range: expected at least 1 sample per period",
             ));
         }
-        if self.external_devices().is_empty() {
-            return Err(errors::input(
-                py,
-                "the plant has no device with an external controller: install one with \
-                 Scenario.with_external_device(segment)",
-            ));
-        }
+        self.check_external(py)?;
         let t0 = self.t();
         if !(until.is_finite() && until >= t0) {
             return Err(errors::input(
@@ -552,24 +762,9 @@ impl Run {
         for k in 0..periods {
             let t = t0 + (k * monitor) as f64 * dt;
             self.refresh(py)?;
-            let demand: f64 = law
-                .call1((t, PyArray1::from_slice(py, &self.out)))?
-                .extract()
-                .map_err(|e| {
-                    errors::input(
-                        py,
-                        format!("the control law must return a current [A]: {e}"),
-                    )
-                })?;
-            if !demand.is_finite() {
-                return Err(errors::input(
-                    py,
-                    format!(
-                        "the control law returned {demand:?} at t = {t} s: expected a finite current [A]"
-                    ),
-                ));
-            }
-            self.set_demand(py, demand)?;
+            let returned = law.call1((t, PyArray1::from_slice(py, &self.out)))?;
+            let demand = self.law_demand(py, &returned, t)?;
+            self.set_demand(py, &demand)?;
             for j in 1..=monitor {
                 let tj = t0 + (k * monitor + j) as f64 * dt;
                 self.advance(py, tj)?;

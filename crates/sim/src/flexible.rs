@@ -258,6 +258,116 @@ impl ScenarioPlant {
     }
 }
 
+impl ScenarioPlant {
+    /// The plant as the ODE system it is.
+    fn system(&self) -> &dyn OdeSystem {
+        match self {
+            Self::Lumped(p) => &**p,
+            Self::Flexible(p) => &**p,
+        }
+    }
+
+    /// All outputs at `(t, y)` into `out` (length
+    /// [`output_names`](NamedSignals::output_names)).
+    ///
+    /// # Errors
+    /// The plant's [`ModelError`] for slices of the wrong length (and on
+    /// the flexible track a wheel off the rail).
+    pub fn outputs(&self, t: f64, y: &[f64], out: &mut [f64]) -> Result<(), ModelError> {
+        match self {
+            Self::Lumped(p) => p.outputs(t, y, out),
+            Self::Flexible(p) => p.outputs(t, y, out),
+        }
+    }
+
+    /// The times \[s\] in `(t0, t_end]` where the right-hand side jumps:
+    /// segment boundaries of the lumped track, node crossings of the
+    /// flexible one (an integrator's stop times).
+    #[must_use]
+    pub fn stop_times(&self, t0: f64, t_end: f64) -> Vec<f64> {
+        match self {
+            Self::Lumped(p) => p.stop_times(t0, t_end),
+            Self::Flexible(p) => p.stop_times(t0, t_end),
+        }
+    }
+
+    /// The static equilibrium at time `t` \[s\] (the wheel where it is
+    /// then, the irregularity included), a run's starting state.
+    ///
+    /// # Errors
+    /// The plant's [`ModelError`]; on the flexible track, whose equilibrium
+    /// is solved with the wheel at its start position, a `t` other than 0
+    /// ([`ModelError::OutOfRange`], key `t0`).
+    pub fn equilibrium(&self, t: f64) -> Result<Vec<f64>, ModelError> {
+        match self {
+            Self::Lumped(p) => p.equilibrium(t),
+            Self::Flexible(_) if t != 0.0 => Err(ModelError::OutOfRange {
+                key: "t0".into(),
+                value: t,
+                valid: "0 on the flexible track (its static equilibrium is solved with the wheel at its start; give a state y0 to start elsewhere)",
+            }),
+            Self::Flexible(p) => p.equilibrium(),
+        }
+    }
+
+    /// The sleepers `j` that carry a device on the flexible track, in the
+    /// order of their states (none on the lumped track, whose devices sit
+    /// on segments).
+    #[must_use]
+    pub fn device_sleepers(&self) -> Vec<usize> {
+        match self {
+            Self::Lumped(_) => Vec::new(),
+            Self::Flexible(p) => p.device_sleepers(),
+        }
+    }
+}
+
+impl NamedSignals for ScenarioPlant {
+    fn signal_names(&self) -> &railwear_model::SignalNames {
+        match self {
+            Self::Lumped(p) => p.signal_names(),
+            Self::Flexible(p) => p.signal_names(),
+        }
+    }
+}
+
+/// Either plant as one ODE system (every call forwarded, the Jacobian's
+/// pattern included), so one integrator type steps any scenario.
+impl OdeSystem for ScenarioPlant {
+    fn dim(&self) -> usize {
+        self.system().dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), railwear_ode::RhsError> {
+        self.system().rhs(t, y, dydt)
+    }
+    fn rhs_left(&self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), railwear_ode::RhsError> {
+        self.system().rhs_left(t, y, dydt)
+    }
+    fn has_jacobian(&self) -> bool {
+        self.system().has_jacobian()
+    }
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut [f64]) -> Result<(), railwear_ode::RhsError> {
+        self.system().jacobian(t, y, jac)
+    }
+    fn jacobian_pattern_key(&self, t: f64) -> u64 {
+        self.system().jacobian_pattern_key(t)
+    }
+    fn jacobian_pattern(&self, t: f64) -> Option<railwear_ode::SparsityPattern> {
+        self.system().jacobian_pattern(t)
+    }
+    fn has_sparse_jacobian(&self) -> bool {
+        self.system().has_sparse_jacobian()
+    }
+    fn sparse_jacobian(
+        &self,
+        t: f64,
+        y: &[f64],
+        values: &mut [f64],
+    ) -> Result<(), railwear_ode::RhsError> {
+        self.system().sparse_jacobian(t, y, values)
+    }
+}
+
 /// Runs a built plant with the run settings `run` (the lumped plant by
 /// [`run_plant`](crate::run_plant)); `observer` receives `(t, outputs)`
 /// named by [`ScenarioPlant::recorded_output_names`].

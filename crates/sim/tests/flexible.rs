@@ -269,3 +269,43 @@ fn the_gain_optimisation_runs_on_the_flexible_track() {
     passive.remove_devices();
     assert!(passive.track.flexible.unwrap().devices.is_empty());
 }
+
+/// `ScenarioPlant` as an ODE system forwards every call to the plant it
+/// holds (the sparse Jacobian, its pattern and the pattern's key at node
+/// crossings included): Radau5 on a shortened `flexible-f2` steps through
+/// it bit for bit as on the `FlexiblePlant` itself, with the same work.
+/// A call left to the trait's default would change the path (a
+/// differenced Jacobian, one pattern for all times) and the counters.
+#[test]
+fn scenario_plant_steps_as_the_plant_it_holds() {
+    let s = shortened(16, 10, 0.01, [0.0, 0.1]);
+    let plant = ScenarioPlant::new(&s).unwrap();
+    let ScenarioPlant::Flexible(inner) = &plant else {
+        panic!("a flexible scenario builds the FE plant");
+    };
+    let inner: &FlexiblePlant = inner;
+    let options = || Options::default().with_tolerances(1e-6, 1e-12);
+    let t_end = 0.01;
+    let mut a = Method::Radau5.build::<ScenarioPlant>(options());
+    let mut b = Method::Radau5.build::<FlexiblePlant>(options());
+    a.set_stop_times(&plant.stop_times(0.0, t_end)).unwrap();
+    b.set_stop_times(&inner.stop_times(0.0, t_end)).unwrap();
+    a.init(&plant, 0.0, &plant.equilibrium(0.0).unwrap())
+        .unwrap();
+    b.init(inner, 0.0, &inner.equilibrium().unwrap()).unwrap();
+    a.advance_to(&plant, t_end).unwrap();
+    b.advance_to(inner, t_end).unwrap();
+    assert!(
+        a.state()
+            .iter()
+            .zip(b.state())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
+    let (sa, sb) = (a.statistics(), b.statistics());
+    assert!(sa.jacobian_evaluations > 0 && sa.steps > 10, "{sa:?}");
+    assert_eq!(format!("{sa:?}"), format!("{sb:?}"));
+    assert!(
+        plant.equilibrium(0.001).is_err(),
+        "the flexible start is t = 0"
+    );
+}

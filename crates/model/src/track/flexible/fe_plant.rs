@@ -640,6 +640,14 @@ impl FlexiblePlant {
         self.devices.iter().map(|d| d.sleeper).collect()
     }
 
+    /// The held current demands i_des \[A\] of the devices, in the order of
+    /// [`device_sleepers`](Self::device_sleepers) (as set, before a
+    /// device's clamp to [0, i_max]).
+    #[must_use]
+    pub fn current_demands(&self) -> &[f64] {
+        &self.current_demands
+    }
+
     /// Sets the held current demand i_des \[A\] of the device at `sleeper`
     /// (used when its controller is external; clamped to [0, i_max]). It is
     /// an input: restart the integrator after changing it.
