@@ -90,6 +90,7 @@ def receptance(
     f_max: float = 3000.0,
     step: float = 2.0,
     damping: Literal["hysteretic", "viscous"] = "hysteretic",
+    device_current: float = 0.0,
 ) -> list[dict[str, Any]]:
     """The flexible track's point receptance alpha(f) = w / F [m/N] as ``railwear receptance``
     computes it: per point ``point``, ``position`` [m], ``frequency`` [Hz] and complex ``alpha``

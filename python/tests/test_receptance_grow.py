@@ -60,6 +60,26 @@ def test_receptance_equals_the_command_line(cli: Path, tmp_path: Path) -> None:
     assert 1e-10 < np.abs(mid["alpha"]).max() < 1e-7
 
 
+def test_receptance_with_devices_equals_the_command_line(cli: Path, tmp_path: Path) -> None:
+    # flexible-f3's devices under the window's sleepers, held at 2 A (their
+    # b_max): the CLI's --device-current and Python's device_current give
+    # the same curve bit for bit, and the dampers lower the receptance
+    # above the central sleeper near the sleeper resonance (20-200 Hz).
+    grid = dict(f_min=20.0, f_max=200.0, step=5.0)
+    run_cli(
+        cli, "receptance", "--scenario", "flexible-f3", "--at", "sleeper,midspan", "--from", "20",
+        "--to", "200", "--step", "5", "--device-current", "2", "--out", str(tmp_path / "r"),
+    )
+    expected = read_receptance(tmp_path / "r" / "receptance.csv")["sleeper"]
+    held = railwear.receptance(
+        "flexible-f3", at=["sleeper", "midspan"], device_current=2.0, **grid
+    )[0]
+    assert_same_bits(held["alpha"].real, expected["real"], "real")
+    assert_same_bits(held["alpha"].imag, expected["imag"], "imag")
+    off = railwear.receptance("flexible-f3", at="sleeper", **grid)[0]
+    assert np.abs(held["alpha"]).max() < 0.9 * np.abs(off["alpha"]).max()
+
+
 @pytest.mark.parametrize(
     ("kwargs", "says"),
     [
@@ -71,6 +91,7 @@ def test_receptance_equals_the_command_line(cli: Path, tmp_path: Path) -> None:
         (dict(scenario="flexible-f1", step=-1.0), "step"),
         (dict(scenario="flexible-f1", damping="coulomb"), "damping"),
         (dict(scenario="flexible-f1", at=[]), "at is empty"),
+        (dict(scenario="flexible-f3", device_current=-1.0), "device_current"),
     ],
 )
 def test_receptance_refuses_bad_input(kwargs: dict, says: str) -> None:

@@ -174,6 +174,15 @@ struct ReceptanceArgs {
     /// Damping model.
     #[arg(long, value_enum, default_value_t = DampingArg::Hysteretic)]
     damping: DampingArg,
+    /// The current [A] the track's semi-active devices are held at (each a
+    /// damper b(i) between its sleeper and the ground).
+    #[arg(
+        long,
+        value_name = "A",
+        default_value_t = 0.0,
+        allow_hyphen_values = true, value_parser = number_value
+    )]
+    device_current: f64,
     /// Output directory.
     #[arg(short, long, value_name = "DIR")]
     out: PathBuf,
@@ -464,6 +473,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
                 DampingArg::Hysteretic => railwear_model::flexible::DampingModel::Hysteretic,
                 DampingArg::Viscous => railwear_model::flexible::DampingModel::Viscous,
             },
+            device_current: a.device_current,
             out: &a.out,
         }),
         Command::Grow(a) => grow::run(&a.scenario, &a.out, a.threads, a.passive_only),

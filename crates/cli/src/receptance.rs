@@ -6,7 +6,7 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use railwear_model::flexible::{
-    DampingModel, Receptance, ReceptancePoint, frequency_grid, receptance,
+    DampingModel, Receptance, ReceptancePoint, frequency_grid, receptance_at_device_current,
 };
 use railwear_paper::figures::{Bode, Curve, save_bode};
 
@@ -33,6 +33,8 @@ pub struct Request<'a> {
     pub step: f64,
     /// Hysteretic (loss factors) or viscous damping.
     pub damping: DampingModel,
+    /// The current the devices are held at \[A\].
+    pub device_current: f64,
     /// Output directory.
     pub out: &'a Path,
 }
@@ -76,6 +78,12 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
     })?;
     let frequencies = frequency_grid(r.from, r.to, r.step)
         .map_err(|e| Failure::input(anyhow!("--{}", e.to_string().trim_start_matches('`'))))?;
+    if !(r.device_current.is_finite() && r.device_current >= 0.0) {
+        return Err(Failure::input(anyhow!(
+            "--device-current {}: expected a held current >= 0 A",
+            r.device_current
+        )));
+    }
     let staged = StagedDir::begin(
         r.out,
         "receptance",
@@ -83,7 +91,9 @@ pub fn run(r: &Request<'_>) -> Result<(), Failure> {
         8 << 20,
     )?;
     // Everything is checked: from here on a failure is the run's.
-    let curves = receptance(&track, &points, &frequencies, r.damping).map_err(Failure::run)?;
+    let curves =
+        receptance_at_device_current(&track, &points, &frequencies, r.damping, r.device_current)
+            .map_err(Failure::run)?;
     write_file(&staged.path().join(CSV), csv(&curves).as_bytes()).map_err(Failure::run)?;
     figure(
         &scenario.name,

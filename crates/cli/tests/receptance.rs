@@ -73,7 +73,7 @@ fn flexible_preset_midspan_receptance_peaks_at_pinned_pinned() {
 #[test]
 fn bad_receptance_input_is_one_line_exit_2_and_writes_nothing() {
     let dir = temp("bad");
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 6] = [
         (&["--scenario", "paper"], "no flexible track"),
         (
             &["--scenario", "flexible-f1", "--at", "kerb"],
@@ -82,6 +82,10 @@ fn bad_receptance_input_is_one_line_exit_2_and_writes_nothing() {
         (&["--scenario", "flexible-f1", "--at", "99"], "off the rail"),
         (&["--scenario", "flexible-f1", "--from", "0"], "--from"),
         (&["--scenario", "flexible-f1", "--step", "-1"], "--step"),
+        (
+            &["--scenario", "flexible-f3", "--device-current", "-1"],
+            "--device-current",
+        ),
     ];
     for (args, says) in cases {
         let mut all = vec!["receptance"];

@@ -9,7 +9,7 @@ use pyo3::types::{PyDict, PyList, PyString};
 use railwear_growth::{GrowthError, GrowthStudy, StudyEvent, TrackKind};
 use railwear_model::ModelError;
 use railwear_model::flexible::{
-    DampingModel, ReceptancePoint, frequency_grid, receptance as alpha,
+    DampingModel, ReceptancePoint, frequency_grid, receptance_at_device_current as alpha,
 };
 
 use crate::scenario::load;
@@ -74,13 +74,16 @@ fn grid(py: Python<'_>, f_min: f64, f_max: f64, step: f64) -> PyResult<Vec<f64>>
 /// or distances along the track [m]. Frequencies f_min, f_min + step, ...
 /// up to f_max [Hz]. `damping` is `"hysteretic"` (loss factors, the
 /// frequency domain's model) or `"viscous"` (the time domain's dampers).
+/// The track's semi-active devices count as dampers `b(i)` at the held
+/// current `device_current` [A].
 ///
 /// Returns one dict per point: `point` (its name, or the distance as
 /// text), `position` [m], `frequency` [Hz] and `alpha` [m/N] (complex)
 /// as numpy arrays, equal bit for bit to the columns of
 /// `receptance.csv`. The GIL is released while it computes.
 #[pyfunction]
-#[pyo3(signature = (scenario, at = None, f_min = 20.0, f_max = 3000.0, step = 2.0, damping = "hysteretic"))]
+#[pyo3(signature = (scenario, at = None, f_min = 20.0, f_max = 3000.0, step = 2.0, damping = "hysteretic", device_current = 0.0))]
+#[allow(clippy::too_many_arguments)]
 pub fn receptance<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyAny>,
@@ -89,6 +92,7 @@ pub fn receptance<'py>(
     f_max: f64,
     step: f64,
     damping: &str,
+    device_current: f64,
 ) -> PyResult<Bound<'py, PyList>> {
     let s = load(scenario)?;
     let mut points = Vec::new();
@@ -117,9 +121,15 @@ pub fn receptance<'py>(
         }
     };
     let frequencies = grid(py, f_min, f_max, step)?;
+    if !(device_current.is_finite() && device_current >= 0.0) {
+        return Err(errors::input(
+            py,
+            format!("device_current = {device_current:?}: expected a held current >= 0 A"),
+        ));
+    }
     let track = railwear_sim::receptance_track(&s, &points).map_err(|e| errors::sim(py, &e))?;
     let curves = py
-        .detach(|| alpha(&track, &points, &frequencies, damping))
+        .detach(|| alpha(&track, &points, &frequencies, damping, device_current))
         .map_err(|e| errors::run(py, e))?;
     let out = PyList::empty(py);
     for c in curves {

@@ -32,7 +32,10 @@ pub use fe_plant::{
     FlexiblePlant, MAX_DENSE_JACOBIAN_STATES, MassModel, TrackPower, WheelPlacement,
 };
 pub use modal::{DEFAULT_MODAL_CUTOFF, MAX_MODAL_DOFS, ModalBasis};
-pub use receptance::{Receptance, ReceptancePoint, ReceptanceSolver, frequency_grid, receptance};
+pub use receptance::{
+    Receptance, ReceptancePoint, ReceptanceSolver, frequency_grid, receptance,
+    receptance_at_device_current,
+};
 pub use sparse_lu::SparseLu;
 pub use spec::{
     BallastMass, BallastMassSpec, DiscreteSupport, EndCondition, FlexibleTrackParams,

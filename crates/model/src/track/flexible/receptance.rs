@@ -125,12 +125,23 @@ pub fn frequency_grid(f0: f64, f1: f64, df: f64) -> Result<Vec<f64>, ModelError>
 
 /// Computes receptances of one track: the symbolic LU analysis of the
 /// track's pattern is done once and reused for every frequency.
+///
+/// The track's semi-active devices count as the viscous dampers they are
+/// at a held current (`b(i)` between the sleeper and the ground, in either
+/// damping model): by default at zero current (`b_min`), or at
+/// [`with_device_current`](Self::with_device_current). A control law is
+/// not linear about the track at rest (its force `b(i) dz` vanishes with
+/// the sleeper's velocity whatever the current), so a held current is
+/// what a receptance can show.
 #[derive(Debug)]
 pub struct ReceptanceSolver<'a> {
     track: &'a FlexibleTrack,
     lu: SparseLu<c64>,
     values: Vec<c64>,
     rhs: Vec<c64>,
+    /// For each device: the position of its sleeper's diagonal entry in
+    /// the pattern's values, and its damping [N s/m] at the held current.
+    devices: Vec<(usize, f64)>,
 }
 
 impl<'a> ReceptanceSolver<'a> {
@@ -139,12 +150,55 @@ impl<'a> ReceptanceSolver<'a> {
     /// # Errors
     /// [`ModelError::LinearSolve`] if the pattern cannot be analysed.
     pub fn new(track: &'a FlexibleTrack) -> Result<Self, ModelError> {
-        Ok(Self {
+        let mut solver = Self {
             track,
             lu: SparseLu::analyse(track.pattern())?,
             values: Vec::new(),
             rhs: Vec::new(),
-        })
+            devices: Vec::new(),
+        };
+        solver.hold_device_current(0.0)?;
+        Ok(solver)
+    }
+
+    /// The same solver with every device held at `current` \[A\] (clamped to
+    /// each device's [0, i_max]): its damping `b(current)`.
+    ///
+    /// # Errors
+    /// [`ModelError::OutOfRange`] (key `device_current`) for a current that
+    /// is negative or not finite.
+    pub fn with_device_current(mut self, current: f64) -> Result<Self, ModelError> {
+        if !(current.is_finite() && current >= 0.0) {
+            return Err(ModelError::OutOfRange {
+                key: "device_current".into(),
+                value: current,
+                valid: "a held device current >= 0 A",
+            });
+        }
+        self.hold_device_current(current)?;
+        Ok(self)
+    }
+
+    fn hold_device_current(&mut self, current: f64) -> Result<(), ModelError> {
+        let track = self.track;
+        self.devices = track
+            .params()
+            .devices
+            .iter()
+            .map(|d| {
+                let at = track
+                    .dofs()
+                    .sleeper(d.sleeper)
+                    .and_then(|k| track.pattern().position(k, k))
+                    .ok_or(ModelError::OutOfRange {
+                        key: "devices.sleeper".into(),
+                        value: d.sleeper as f64,
+                        valid: "a modelled sleeper of the track",
+                    })?;
+                Ok((at, d.device.damping(current).0))
+            })
+            .collect::<Result<_, ModelError>>()?;
+        Ok(())
     }
 
     /// The receptance at every point of `points` over `frequencies` \[Hz\]
@@ -193,6 +247,9 @@ impl<'a> ReceptanceSolver<'a> {
             }
             let omega = 2.0 * std::f64::consts::PI * f;
             track.dynamic_stiffness(omega, damping, &mut self.values);
+            for &(at, b) in &self.devices {
+                self.values[at] += c64::new(0.0, omega * b);
+            }
             self.lu.factor(&self.values)?;
             for (load, rec) in loads.iter().zip(out.iter_mut()) {
                 self.rhs.clear();
@@ -224,6 +281,24 @@ pub fn receptance(
     damping: DampingModel,
 ) -> Result<Vec<Receptance>, ModelError> {
     ReceptanceSolver::new(track)?.sweep(points, frequencies, damping)
+}
+
+/// As [`receptance`], with the track's devices held at `device_current`
+/// \[A\] (see [`ReceptanceSolver::with_device_current`]).
+///
+/// # Errors
+/// As [`ReceptanceSolver::sweep`]; [`ModelError::OutOfRange`] (key
+/// `device_current`) for a current that is negative or not finite.
+pub fn receptance_at_device_current(
+    track: &FlexibleTrack,
+    points: &[ReceptancePoint],
+    frequencies: &[f64],
+    damping: DampingModel,
+    device_current: f64,
+) -> Result<Vec<Receptance>, ModelError> {
+    ReceptanceSolver::new(track)?
+        .with_device_current(device_current)?
+        .sweep(points, frequencies, damping)
 }
 
 #[cfg(test)]

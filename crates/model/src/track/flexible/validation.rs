@@ -435,3 +435,82 @@ fn continuous_twin_has_the_mean_support_without_the_discreteness() {
     assert!(twin_spread < 0.05, "{twin_spread}");
     assert!(discrete_spread > 1.0, "{discrete_spread}");
 }
+
+/// The receptance counts each device as the viscous damper it is at the
+/// held current, `b(i)` between its sleeper and the ground, in parallel
+/// with the ballast: with the viscous damping model, devices of `b(0) =
+/// 1e4` and `b(2 A) = 5e5` N s/m under every sleeper of a track with
+/// ballast damping 40e3 N s/m give the receptance of the same track with
+/// 50e3 and 540e3 N s/m of ballast damping and no devices (the same matrix,
+/// summed in another order: 1e-12 relative). Holding the current higher
+/// lowers the sleeper resonance's peak above a sleeper (the ballast's
+/// damping at the sleepers' frequency).
+#[test]
+fn receptance_counts_devices_as_dampers_at_the_held_current() {
+    use super::receptance::ReceptanceSolver;
+    use super::spec::SleeperDevice;
+    use crate::device::{ControllerSpec, Device, DeviceSpec};
+
+    let mut spec = FlexibleTrackSpec::track_md();
+    spec.bays = 30;
+    spec.ballast_damping = 40e3;
+    let base = spec.validate("track").unwrap();
+    let device = Device::new(&DeviceSpec::estimate(ControllerSpec::External), "device").unwrap();
+    let mut with_devices = base.clone();
+    with_devices.devices = (1..base.bays)
+        .map(|sleeper| SleeperDevice { sleeper, device })
+        .collect();
+    let f = frequency_grid(20.0, 1500.0, 20.0).unwrap();
+    let points = [ReceptancePoint::Midspan, ReceptancePoint::Sleeper];
+    let damped = FlexibleTrack::new(&with_devices).unwrap();
+    for (current, b) in [(0.0, 1e4), (2.0, 5e5)] {
+        let mut equivalent = base.clone();
+        if let Some(s) = equivalent.support.as_mut() {
+            s.ballast_damping += b;
+        }
+        let expected = receptance(
+            &FlexibleTrack::new(&equivalent).unwrap(),
+            &points,
+            &f,
+            DampingModel::Viscous,
+        )
+        .unwrap();
+        let got = ReceptanceSolver::new(&damped)
+            .unwrap()
+            .with_device_current(current)
+            .unwrap()
+            .sweep(&points, &f, DampingModel::Viscous)
+            .unwrap();
+        for (e, g) in expected.iter().zip(&got) {
+            for (a, b) in e.values.iter().zip(&g.values) {
+                assert!(
+                    (a - b).norm() <= 1e-12 * a.norm(),
+                    "{a} vs {b} at {current} A"
+                );
+            }
+        }
+    }
+    let peak = |current: f64| {
+        ReceptanceSolver::new(&damped)
+            .unwrap()
+            .with_device_current(current)
+            .unwrap()
+            .sweep(&[ReceptancePoint::Sleeper], &f, DampingModel::Hysteretic)
+            .unwrap()[0]
+            .peak_in(20.0, 200.0)
+            .unwrap()
+            .1
+    };
+    assert!(
+        peak(2.0) < 0.9 * peak(0.0),
+        "{} vs {}",
+        peak(2.0),
+        peak(0.0)
+    );
+    assert!(
+        ReceptanceSolver::new(&damped)
+            .unwrap()
+            .with_device_current(-1.0)
+            .is_err()
+    );
+}
