@@ -90,8 +90,8 @@ mod settings;
 mod sparse_callbacks;
 
 use railwear_ode::{
-    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, Statistics, Step,
-    StopTimes, check_buffer, check_initial_condition, check_ready,
+    Bookkeeping, Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options,
+    Statistics, Step, check_buffer,
 };
 use sundials_sys::{
     CV_CONV_FAILURE, CV_FIRST_RHSFUNC_ERR, CV_LSETUP_FAIL, CV_ONE_STEP, CV_REPTD_RHSFUNC_ERR,
@@ -116,13 +116,12 @@ pub use crate::settings::{CvodeSettings, MAX_BDF_ORDER};
 ///
 /// The type holds raw SUNDIALS pointers and is neither `Send` nor `Sync`.
 pub struct Cvode {
-    options: Options,
+    /// Name, options, stop times, time, state, and the work done outside
+    /// CVODE (the right-hand side checks of `init` and `restart`, the
+    /// restarts).
+    book: Bookkeeping,
     settings: CvodeSettings,
-    stop_times: StopTimes,
     handle: Option<Handle>,
-    initialised: bool,
-    t: f64,
-    y: Vec<f64>,
     /// Workspace for the right-hand side checks of `init` and `restart`.
     f: Vec<f64>,
     /// The last step `[t_lo, t_hi]` as reported (for `interpolate`).
@@ -138,9 +137,6 @@ pub struct Cvode {
     counters_live: bool,
     /// Counters of the runs before the last restart.
     finished: Counters,
-    /// Right-hand side evaluations made outside CVODE (the checks).
-    extra_rhs_evaluations: u64,
-    restarts: u64,
 }
 
 impl Default for Cvode {
@@ -152,11 +148,11 @@ impl Default for Cvode {
 impl std::fmt::Debug for Cvode {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Cvode")
-            .field("options", &self.options)
+            .field("options", &self.book.options)
             .field("settings", &self.settings)
-            .field("initialised", &self.initialised)
-            .field("t", &self.t)
-            .field("y", &self.y)
+            .field("initialised", &self.book.initialised)
+            .field("t", &self.book.t)
+            .field("y", &self.book.y)
             .finish_non_exhaustive()
     }
 }
@@ -172,21 +168,15 @@ impl Cvode {
     #[must_use]
     pub fn with_settings(options: Options, settings: CvodeSettings) -> Self {
         Self {
-            options,
+            book: Bookkeeping::new("cvode", true, options),
             settings,
-            stop_times: StopTimes::default(),
             handle: None,
-            initialised: false,
-            t: 0.0,
-            y: Vec::new(),
             f: Vec::new(),
             last_step: (0.0, 0.0),
             cvode_t: 0.0,
             reinit_pending: false,
             counters_live: false,
             finished: Counters::default(),
-            extra_rhs_evaluations: 0,
-            restarts: 0,
         }
     }
 
@@ -219,17 +209,17 @@ impl Cvode {
     /// One `CVode` call in one-step mode towards `t_end` (armed as the stop
     /// time, evaluated on the left branch from there on when it is a stop
     /// time), within the step budget. Returns CVODE's flag and `tret`; the
-    /// state is copied into `self.y`.
+    /// state is copied into the bookkeeping.
     fn one_cvode_step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &S,
         t_end: f64,
         at_stop_time: bool,
     ) -> Result<(i32, f64), OdeError> {
-        let t = self.t;
+        let t = self.book.t;
         let used = self.statistics();
-        let max_steps = self.options.max_steps;
-        if used.steps + used.rejected_steps >= max_steps {
+        let max_steps = self.book.options.max_steps;
+        if used.attempts() >= max_steps {
             return Err(OdeError::StepBudgetExceeded { t, max_steps });
         }
         let Some(h) = self.handle.as_mut() else {
@@ -239,7 +229,7 @@ impl Cvode {
         h.set_stop_time(t_end, t)?;
         let left_from = if at_stop_time { t_end } else { f64::INFINITY };
         let system_ref = system;
-        let mut context = CallContext::new(&system_ref, self.y.len(), left_from);
+        let mut context = CallContext::new(&system_ref, self.book.y.len(), left_from);
         let (flag, tret) = h.run(&mut context, t_end, CV_ONE_STEP);
         self.counters_live = true;
         if flag < 0 {
@@ -257,21 +247,21 @@ impl Cvode {
                 None => OdeError::StepSizeTooSmall {
                     t: tret,
                     h: h_step,
-                    h_min: self.options.min_step.max(f64::EPSILON * tret.abs()),
+                    h_min: self.book.options.min_step.max(f64::EPSILON * tret.abs()),
                 },
             });
         }
         self.cvode_t = tret;
-        h.state_into(&mut self.y);
+        h.state_into(&mut self.book.y);
         Ok((flag, tret))
     }
 
     /// Checks the right-hand side at the current point, as `init` and
     /// `restart` promise.
     fn check_rhs<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
-        self.extra_rhs_evaluations += 1;
-        let t = self.t;
-        match guarded_rhs(system, Branch::Right, t, &self.y, &mut self.f) {
+        self.book.stats.rhs_evaluations += 1;
+        let t = self.book.t;
+        match guarded_rhs(system, Branch::Right, t, &self.book.y, &mut self.f) {
             Outcome::Done => Ok(()),
             Outcome::Failed(source) => Err(OdeError::RhsFailed { t, source }),
             Outcome::Panicked(text) => Err(OdeError::RhsFailed {
@@ -311,20 +301,8 @@ impl Cvode {
 }
 
 impl IntegratorCore for Cvode {
-    /// The method's short name, `"cvode"` ([`IntegratorCore::name`]).
-    fn name(&self) -> &'static str {
-        "cvode"
-    }
-
-    /// Always `true`: CVODE's interpolating polynomial is accurate to the
-    /// method's order ([`IntegratorCore::has_dense_output`]).
-    fn has_dense_output(&self) -> bool {
-        true
-    }
-
-    /// The configuration ([`IntegratorCore::options`]).
-    fn options(&self) -> &Options {
-        &self.options
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
     }
 
     /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite, strictly increasing; those at
@@ -333,19 +311,7 @@ impl IntegratorCore for Cvode {
     /// # Errors
     /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// The current time, in seconds ([`IntegratorCore::time`]).
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// The current state ([`IntegratorCore::state`], callable without naming the
-    /// system type).
-    fn state(&self) -> &[f64] {
-        &self.y
+        self.book.set_stop_times(times)
     }
 
     /// Writes `y(t)` for a `t` inside the last step into `y`
@@ -356,16 +322,16 @@ impl IntegratorCore for Cvode {
     /// the wrong length, [`OdeError::InterpolationOutOfRange`] outside the
     /// last step.
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let (Some(h), true) = (self.handle.as_ref(), self.initialised) else {
+        let (Some(h), true) = (self.handle.as_ref(), self.book.initialised) else {
             return Err(OdeError::NotInitialised);
         };
-        check_buffer(true, self.y.len(), y.len())?;
+        check_buffer(true, self.book.y.len(), y.len())?;
         let (t_lo, t_hi) = self.last_step;
         if !(t_lo <= t && t <= t_hi) {
             return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
         }
-        if t == self.t {
-            y.copy_from_slice(&self.y);
+        if t == self.book.t {
+            y.copy_from_slice(&self.book.y);
             return Ok(());
         }
         h.interpolate(t, y)
@@ -385,31 +351,27 @@ impl IntegratorCore for Cvode {
         // Newton failures that a fresh Jacobian fixed within the step are
         // not rejections (cvRoberts_dns: 22 rejected, 3 such failures).
         s.rejected_steps = c.error_test_failures + c.step_solve_failures;
-        s.rhs_evaluations = c.rhs_evaluations + self.extra_rhs_evaluations;
+        s.rhs_evaluations = c.rhs_evaluations + self.book.stats.rhs_evaluations;
         s.jacobian_rhs_evaluations =
             c.jacobian_rhs_evaluations + c.linear.solver.preconditioner_rhs_evaluations;
         s.jacobian_evaluations = c.jacobian_evaluations + c.linear.own_jacobian_evaluations;
         s.lu_factorisations = c.setups;
         s.newton_iterations = c.newton_iterations;
         s.newton_failures = c.convergence_failures;
-        s.restarts = self.restarts;
+        s.restarts = self.book.stats.restarts;
         s
     }
 }
 
 impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        self.initialised = false;
-        check_initial_condition(system, &self.options, t0, y0)?;
+        self.book.begin_init(system, t0, y0)?;
         self.settings.validate()?;
         let n = y0.len();
-        self.t = t0;
-        self.y.clear();
-        self.y.extend_from_slice(y0);
+        // The time, the state and the work done outside CVODE.
+        self.book.reset(t0, y0);
         self.f.clear();
         self.f.resize(n, 0.0);
-        self.extra_rhs_evaluations = 0;
-        self.restarts = 0;
         self.finished = Counters::default();
         self.counters_live = false;
         self.reinit_pending = false;
@@ -425,35 +387,36 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
             _ => {
                 // Free the old objects before creating the new ones.
                 self.handle = None;
-                self.handle = Some(Handle::new(t0, y0, &self.options, &self.settings, &plan)?);
+                self.handle = Some(Handle::new(
+                    t0,
+                    y0,
+                    &self.book.options,
+                    &self.settings,
+                    &plan,
+                )?);
             }
         }
-        self.initialised = true;
+        self.book.initialised = true;
         Ok(())
     }
 
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        let t = self.t;
-        check_ready(self.initialised, self.y.len(), system)?;
-        // CVODE's stop time must be finite (the budget is checked per CVODE
-        // step, in `one_cvode_step`).
-        if t_limit.is_nan() || t_limit < t || !t_limit.is_finite() {
+        // The budget is checked per CVODE step, in `one_cvode_step`.
+        if let Some(step) = self.book.check_limit(system, t_limit)? {
+            return Ok(step);
+        }
+        let t = self.book.t;
+        // CVODE's stop time must be finite.
+        if !t_limit.is_finite() {
             return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
         }
-        if t_limit == t {
-            return Ok(Step {
-                t_start: t,
-                t_end: t,
-                landing: Landing::Limit,
-            });
-        }
-        let (t_end, at_stop_time) = self.stop_times.segment_end(t, t_limit);
+        let (t_end, at_stop_time) = self.book.segment_end(t_limit);
         if self.reinit_pending {
             self.bank_counters();
             let Some(h) = self.handle.as_mut() else {
                 return Err(OdeError::NotInitialised);
             };
-            h.reinit(t, &self.y)?;
+            h.reinit(t, &self.book.y)?;
             linear_solver::refresh_after_restart(h, &self.settings.linear_solver, system, t)?;
             self.reinit_pending = false;
             self.cvode_t = t;
@@ -472,31 +435,25 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
         // the time is set from our own t_end so that it is bitwise the
         // requested one whatever CVODE returned.
         let landed = flag == CV_TSTOP_RETURN || tret >= t_end;
-        let landing = if !landed {
-            self.t = tret;
-            Landing::Interior
-        } else if at_stop_time {
-            self.t = t_end;
+        let landing = Landing::after(landed, at_stop_time);
+        self.book.t = if landed { t_end } else { tret };
+        if landing == Landing::StopTime {
             self.reinit_pending = true;
-            self.restarts += 1;
-            Landing::StopTime
-        } else {
-            self.t = t_end;
-            Landing::Limit
-        };
-        self.last_step = (t, self.t);
+            self.book.stats.restarts += 1;
+        }
+        self.last_step = (t, self.book.t);
         Ok(Step {
             t_start: t,
-            t_end: self.t,
+            t_end: self.book.t,
             landing,
         })
     }
 
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        check_ready(self.initialised, self.y.len(), system)?;
+        self.book.check_ready(system)?;
         self.check_rhs(system)?;
         self.reinit_pending = true;
-        self.restarts += 1;
+        self.book.stats.restarts += 1;
         Ok(())
     }
 }

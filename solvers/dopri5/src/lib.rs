@@ -107,9 +107,8 @@
 mod tableau;
 
 use railwear_ode::{
-    AbsTol, Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
-    Statistics, Step, StopTimes, begin_step, check_buffer, check_initial_condition, check_ready,
-    clamp_step, eval_rhs, interpolation_end, step_size,
+    AbsTol, Bookkeeping, Branch, Integrator, IntegratorCore, Landing, LastStep, OdeError,
+    OdeSystem, Options, RhsError, Step, clamp_step, eval_rhs, step_size,
 };
 
 use tableau::{
@@ -138,13 +137,11 @@ const INITIAL_STEP_ORDER: u32 = 4;
 /// The Dormand-Prince 5(4) integrator. See the [crate documentation](crate).
 #[derive(Debug, Clone)]
 pub struct Dopri5 {
-    options: Options,
-    stop_times: StopTimes,
-    initialised: bool,
-    /// Current time \[s\].
-    t: f64,
-    /// Start of the last accepted step \[s\] (equal to `t` before the first).
-    t_prev: f64,
+    /// Name, options, stop times, time, state, statistics.
+    book: Bookkeeping,
+    /// Start of the last accepted step, `k1` of the next one (FSAL), and
+    /// the slopes at both ends of the last step (`k1` and `k7` there).
+    last: LastStep,
     /// Step size \[s\] of the last accepted step, as used in its stages.
     h_last: f64,
     /// The controller's proposal for the next step \[s\]; `None` until the
@@ -155,37 +152,23 @@ pub struct Dopri5 {
     err_old_beta: f64,
     /// Whether the last attempt was rejected (no growth at the next accept).
     last_rejected: bool,
-    /// Current state.
-    y: Vec<f64>,
-    /// State at `t_prev`.
-    y_prev: Vec<f64>,
     /// Candidate state of the step being attempted.
     y_new: Vec<f64>,
     /// Stage argument.
     y_stage: Vec<f64>,
-    /// `f(t, y)` on the right branch: `k1` of the next step.
-    f: Vec<f64>,
-    /// Whether `f` is valid (false after a failed restart).
-    f_valid: bool,
     k2: Vec<f64>,
     k3: Vec<f64>,
     k4: Vec<f64>,
     k5: Vec<f64>,
     k6: Vec<f64>,
     k7: Vec<f64>,
-    /// Stages of the last accepted step, kept for the dense output (the
-    /// attempt buffers above are overwritten by rejected attempts).
-    dense_k1: Vec<f64>,
+    /// Stages 3 to 6 of the last accepted step, kept for the dense output
+    /// (the attempt buffers above are overwritten by rejected attempts;
+    /// its `k1` and `k7` are in `last`).
     dense_k3: Vec<f64>,
     dense_k4: Vec<f64>,
     dense_k5: Vec<f64>,
     dense_k6: Vec<f64>,
-    /// The last step's `k7` when it is not `f` (left branch at a stop time,
-    /// or after a restart).
-    dense_k7: Vec<f64>,
-    /// Whether the last step's `k7` is `f` (else `dense_k7`).
-    k7_in_f: bool,
-    stats: Statistics,
 }
 
 impl Default for Dopri5 {
@@ -193,20 +176,6 @@ impl Default for Dopri5 {
     fn default() -> Self {
         Self::new(Options::default())
     }
-}
-
-/// Evaluates the right-hand side through [`eval_rhs`] and counts it.
-#[inline]
-fn eval<S: OdeSystem + ?Sized>(
-    system: &S,
-    branch: Branch,
-    t: f64,
-    y: &[f64],
-    dydt: &mut [f64],
-    count: &mut u64,
-) -> Result<(), RhsError> {
-    *count += 1;
-    eval_rhs(system, branch, t, y, dydt)
 }
 
 /// Weighted RMS norm of the error estimate `h sum e_j k_j`, with the weights
@@ -260,35 +229,24 @@ impl Dopri5 {
     #[must_use]
     pub fn new(options: Options) -> Self {
         Self {
-            options,
-            stop_times: StopTimes::default(),
-            initialised: false,
-            t: 0.0,
-            t_prev: 0.0,
+            book: Bookkeeping::new("dopri5", true, options),
+            last: LastStep::default(),
             h_last: 0.0,
             h_guess: None,
             err_old_beta: ERR_OLD_MIN.powf(BETA),
             last_rejected: false,
-            y: Vec::new(),
-            y_prev: Vec::new(),
             y_new: Vec::new(),
             y_stage: Vec::new(),
-            f: Vec::new(),
-            f_valid: false,
             k2: Vec::new(),
             k3: Vec::new(),
             k4: Vec::new(),
             k5: Vec::new(),
             k6: Vec::new(),
             k7: Vec::new(),
-            dense_k1: Vec::new(),
             dense_k3: Vec::new(),
             dense_k4: Vec::new(),
             dense_k5: Vec::new(),
             dense_k6: Vec::new(),
-            dense_k7: Vec::new(),
-            k7_in_f: true,
-            stats: Statistics::default(),
         }
     }
 
@@ -302,35 +260,36 @@ impl Dopri5 {
     /// Evaluates `f` at the current state on the right branch and forgets
     /// the controller's error history.
     fn refresh_derivative<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
-        self.f_valid = false;
         self.err_old_beta = ERR_OLD_MIN.powf(BETA);
         self.last_rejected = false;
-        eval(
-            system,
-            Branch::Right,
-            self.t,
-            &self.y,
-            &mut self.f,
-            &mut self.stats.rhs_evaluations,
-        )
-        .map_err(|source| OdeError::RhsFailed { t: self.t, source })?;
-        self.f_valid = true;
-        Ok(())
+        self.last.refresh(system, &mut self.book)
+    }
+
+    /// Keeps the dense output's `k7`, counts a restart and re-evaluates
+    /// `f` on the right branch, forgetting the error history.
+    fn restart_now<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
+        self.last.keep_end_slope();
+        self.book.stats.restarts += 1;
+        self.refresh_derivative(system)
     }
 
     /// The starting step towards `t_end` (see the crate documentation).
     fn starting_step<S: OdeSystem + ?Sized>(&mut self, system: &S, t_end: f64) -> f64 {
         let Self {
-            options,
-            t,
-            y,
-            f,
+            book,
+            last,
             y_stage,
             k2,
             k3,
-            stats,
             ..
         } = self;
+        let Bookkeeping {
+            options,
+            t,
+            y,
+            stats,
+            ..
+        } = book;
         // k2, k3 and y_stage are free between steps.
         match step_size::initial_step(
             system,
@@ -338,7 +297,7 @@ impl Dopri5 {
             INITIAL_STEP_ORDER,
             *t,
             y,
-            f,
+            &last.f,
             t_end,
             k2,
             y_stage,
@@ -370,32 +329,40 @@ impl Dopri5 {
         estimate: bool,
     ) -> Result<f64, RhsError> {
         let Self {
-            options,
-            t,
-            y,
+            book,
+            last,
             y_new,
             y_stage,
-            f,
             k2,
             k3,
             k4,
             k5,
             k6,
             k7,
-            stats,
             ..
         } = self;
+        let Bookkeeping {
+            options,
+            t,
+            y,
+            stats,
+            ..
+        } = book;
         let t = *t;
         let count = &mut stats.rhs_evaluations;
+        let mut eval = |branch, t, y: &[f64], dydt: &mut [f64]| {
+            *count += 1;
+            eval_rhs(system, branch, t, y, dydt)
+        };
         let n = y.len();
         let y0 = &y[..n];
-        let k1 = &f[..n];
+        let k1 = &last.f[..n];
 
         let a = h * A21;
         for (o, (yi, k1i)) in y_stage[..n].iter_mut().zip(y0.iter().zip(k1)) {
             *o = yi + a * k1i;
         }
-        eval(system, Branch::Right, t + C2 * h, y_stage, k2, count)?;
+        eval(Branch::Right, t + C2 * h, y_stage, k2)?;
 
         let (a1, a2) = (h * A31, h * A32);
         {
@@ -404,7 +371,7 @@ impl Dopri5 {
                 *o = y0[i] + a1 * k1[i] + a2 * s2[i];
             }
         }
-        eval(system, Branch::Right, t + C3 * h, y_stage, k3, count)?;
+        eval(Branch::Right, t + C3 * h, y_stage, k3)?;
 
         let (a1, a2, a3) = (h * A41, h * A42, h * A43);
         {
@@ -413,7 +380,7 @@ impl Dopri5 {
                 *o = y0[i] + a1 * k1[i] + a2 * s2[i] + a3 * s3[i];
             }
         }
-        eval(system, Branch::Right, t + C4 * h, y_stage, k4, count)?;
+        eval(Branch::Right, t + C4 * h, y_stage, k4)?;
 
         let (a1, a2, a3, a4) = (h * A51, h * A52, h * A53, h * A54);
         {
@@ -422,7 +389,7 @@ impl Dopri5 {
                 *o = y0[i] + a1 * k1[i] + a2 * s2[i] + a3 * s3[i] + a4 * s4[i];
             }
         }
-        eval(system, Branch::Right, t + C5 * h, y_stage, k5, count)?;
+        eval(Branch::Right, t + C5 * h, y_stage, k5)?;
 
         let (a1, a2, a3, a4, a5) = (h * A61, h * A62, h * A63, h * A64, h * A65);
         {
@@ -431,7 +398,7 @@ impl Dopri5 {
                 *o = y0[i] + a1 * k1[i] + a2 * s2[i] + a3 * s3[i] + a4 * s4[i] + a5 * s5[i];
             }
         }
-        eval(system, branch_end, t_new, y_stage, k6, count)?;
+        eval(branch_end, t_new, y_stage, k6)?;
 
         let (b1, b3, b4, b5, b6) = (h * B1, h * B3, h * B4, h * B5, h * B6);
         {
@@ -440,7 +407,7 @@ impl Dopri5 {
                 *o = y0[i] + b1 * k1[i] + b3 * s3[i] + b4 * s4[i] + b5 * s5[i] + b6 * s6[i];
             }
         }
-        eval(system, branch_end, t_new, y_new, k7, count)?;
+        eval(branch_end, t_new, y_new, k7)?;
 
         if !estimate {
             return Ok(0.0);
@@ -463,19 +430,13 @@ impl Dopri5 {
     /// stages move to the dense-output buffers, `k7` becomes `f` (FSAL).
     fn commit(&mut self, t_new: f64, h: f64) {
         use std::mem::swap;
-        swap(&mut self.y_prev, &mut self.y);
-        swap(&mut self.y, &mut self.y_new);
-        swap(&mut self.dense_k1, &mut self.f);
-        swap(&mut self.f, &mut self.k7);
+        self.last
+            .commit(&mut self.book, t_new, &mut self.y_new, &mut self.k7);
         swap(&mut self.dense_k3, &mut self.k3);
         swap(&mut self.dense_k4, &mut self.k4);
         swap(&mut self.dense_k5, &mut self.k5);
         swap(&mut self.dense_k6, &mut self.k6);
-        self.k7_in_f = true;
-        self.t_prev = self.t;
-        self.t = t_new;
         self.h_last = h;
-        self.stats.steps += 1;
     }
 
     /// The step-size proposal after an accepted step of `h` with error
@@ -484,7 +445,7 @@ impl Dopri5 {
     fn accept_proposal(&mut self, h: f64, err: f64, h_before: f64) -> f64 {
         let fac11 = err.powf(EXPO1);
         let fac = (fac11 / self.err_old_beta / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-        let mut h_next = (h / fac).min(self.options.max_step);
+        let mut h_next = (h / fac).min(self.book.options.max_step);
         if self.last_rejected {
             h_next = h_next.min(h);
         }
@@ -495,30 +456,13 @@ impl Dopri5 {
         }
         self.err_old_beta = err.max(ERR_OLD_MIN).powf(BETA);
         self.last_rejected = false;
-        h_next.max(self.options.min_step)
+        h_next.max(self.book.options.min_step)
     }
 }
 
 impl IntegratorCore for Dopri5 {
-    /// The method's short name, `"dopri5"` ([`IntegratorCore::name`]).
-    fn name(&self) -> &'static str {
-        "dopri5"
-    }
-
-    /// The configuration this integrator was built with
-    /// ([`IntegratorCore::options`]).
-    fn options(&self) -> &Options {
-        &self.options
-    }
-
-    /// The current time \[s\] ([`IntegratorCore::time`]).
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// The current state ([`IntegratorCore::state`]).
-    fn state(&self) -> &[f64] {
-        &self.y
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
     }
 
     /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
@@ -527,19 +471,7 @@ impl IntegratorCore for Dopri5 {
     /// # Errors
     /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// Whether [`interpolate`](Self::interpolate) is the method's own dense
-    /// output ([`IntegratorCore::has_dense_output`]): `true`.
-    fn has_dense_output(&self) -> bool {
-        true
-    }
-
-    /// The work done since `init` ([`IntegratorCore::statistics`]).
-    fn statistics(&self) -> Statistics {
-        self.stats
+        self.book.set_stop_times(times)
     }
 
     /// The 4th-order continuous extension over the last step. At the ends
@@ -549,24 +481,19 @@ impl IntegratorCore for Dopri5 {
     /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
     /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let n = self.y.len();
-        check_buffer(self.initialised, n, y.len())?;
-        let (t_lo, t_hi) = (self.t_prev, self.t);
-        if interpolation_end(t, (t_lo, &self.y_prev), (t_hi, &self.y), y)? {
+        if self.last.interpolation_end(&self.book, t, y)? {
             return Ok(());
         }
+        let n = self.book.y.len();
+        let t_lo = self.last.t_prev;
         let h = self.h_last;
         let s = (t - t_lo) / h;
         let s1 = 1.0 - s;
-        let k7 = if self.k7_in_f {
-            &self.f
-        } else {
-            &self.dense_k7
-        };
+        let k7 = self.last.end_slope();
         let (y0, y1, k1, k3, k4, k5, k6, k7) = (
-            &self.y_prev[..n],
-            &self.y[..n],
-            &self.dense_k1[..n],
+            &self.last.y_prev[..n],
+            &self.book.y[..n],
+            &self.last.f_prev[..n],
             &self.dense_k3[..n],
             &self.dense_k4[..n],
             &self.dense_k5[..n],
@@ -587,41 +514,31 @@ impl IntegratorCore for Dopri5 {
 
 impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        self.initialised = false;
-        check_initial_condition(system, &self.options, t0, y0)?;
+        self.book.begin_init(system, t0, y0)?;
         let n = y0.len();
         for v in [
-            &mut self.y,
-            &mut self.y_prev,
             &mut self.y_new,
             &mut self.y_stage,
-            &mut self.f,
             &mut self.k2,
             &mut self.k3,
             &mut self.k4,
             &mut self.k5,
             &mut self.k6,
             &mut self.k7,
-            &mut self.dense_k1,
             &mut self.dense_k3,
             &mut self.dense_k4,
             &mut self.dense_k5,
             &mut self.dense_k6,
-            &mut self.dense_k7,
         ] {
             v.clear();
             v.resize(n, 0.0);
         }
-        self.t = t0;
-        self.t_prev = t0;
         self.h_last = 0.0;
         self.h_guess = None;
-        self.y.copy_from_slice(y0);
-        self.y_prev.copy_from_slice(y0);
-        self.k7_in_f = true;
-        self.stats = Statistics::default();
+        self.book.reset(t0, y0);
+        self.last.reset(t0, y0);
         self.refresh_derivative(system)?;
-        self.initialised = true;
+        self.book.initialised = true;
         Ok(())
     }
 
@@ -637,34 +554,30 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
     /// [`OdeError::RhsFailed`]; each names the time reached, where the
     /// integrator stays.
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        check_ready(self.initialised, self.y.len(), system)?;
-        let t = self.t;
-        let attempts = self.stats.steps + self.stats.rejected_steps;
-        if let Some(step) = begin_step(t, t_limit, attempts, self.options.max_steps)? {
+        if let Some(step) = self.book.begin_step(system, t_limit)? {
             return Ok(step);
         }
-        let max_steps = self.options.max_steps;
-        if !self.f_valid {
+        let t = self.book.t;
+        if !self.last.f_valid {
             self.refresh_derivative(system)?;
         }
-        let (t_end, is_stop) = self.stop_times.segment_end(t, t_limit);
-        let fixed = self.options.fixed_step;
+        let (t_end, is_stop) = self.book.segment_end(t_limit);
+        let fixed = self.book.options.fixed_step;
         let mut h_try = match (fixed, self.h_guess) {
             (Some(h), _) => h,
             (None, Some(h)) => h,
             (None, None) => self.starting_step(system, t_end),
         };
         if fixed.is_none() {
-            h_try = h_try.min(self.options.max_step);
+            h_try = h_try.min(self.book.options.max_step);
         }
         let h_floor = self
+            .book
             .options
             .min_step
             .max(16.0 * (t.abs().next_up() - t.abs()));
         loop {
-            if self.stats.steps + self.stats.rejected_steps >= max_steps {
-                return Err(OdeError::StepBudgetExceeded { t, max_steps });
-            }
+            self.book.check_budget()?;
             let (h, lands) = clamp_step(t, h_try, t_end);
             let t_new = if lands { t_end } else { t + h };
             if t_new <= t {
@@ -674,27 +587,23 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
                     h_min: h_floor,
                 });
             }
-            let at_stop = lands && is_stop;
-            let branch_end = if at_stop { Branch::Left } else { Branch::Right };
+            let landing = Landing::after(lands, is_stop);
+            let branch_end = if landing == Landing::StopTime {
+                Branch::Left
+            } else {
+                Branch::Right
+            };
             match self.attempt(system, h, t_new, branch_end, fixed.is_none()) {
                 Ok(err) if fixed.is_some() || err <= 1.0 => {
                     if fixed.is_none() {
                         self.h_guess = Some(self.accept_proposal(h, err, h_try));
                     }
                     self.commit(t_new, h);
-                    let landing = if at_stop {
+                    if landing == Landing::StopTime {
                         // Keep the left-branch k7 for the dense output,
                         // restart on the right branch.
-                        std::mem::swap(&mut self.dense_k7, &mut self.f);
-                        self.k7_in_f = false;
-                        self.stats.restarts += 1;
-                        self.refresh_derivative(system)?;
-                        Landing::StopTime
-                    } else if lands {
-                        Landing::Limit
-                    } else {
-                        Landing::Interior
-                    };
+                        self.restart_now(system)?;
+                    }
                     return Ok(Step {
                         t_start: t,
                         t_end: t_new,
@@ -703,7 +612,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
                 }
                 Ok(err) => {
                     // Error test failed.
-                    self.stats.rejected_steps += 1;
+                    self.book.stats.rejected_steps += 1;
                     self.last_rejected = true;
                     let fac11 = err.powf(EXPO1);
                     h_try = h / (1.0 / FAC_MIN).min(fac11 / SAFETY);
@@ -720,7 +629,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
                     if fixed.is_some() {
                         return Err(OdeError::RhsFailed { t, source });
                     }
-                    self.stats.rejected_steps += 1;
+                    self.book.stats.rejected_steps += 1;
                     self.last_rejected = true;
                     h_try = h / RHS_FAILURE_SHRINK;
                     self.h_guess = Some(h_try);
@@ -739,14 +648,8 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
     /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`],
     /// [`OdeError::RhsFailed`].
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        check_ready(self.initialised, self.y.len(), system)?;
-        if self.k7_in_f {
-            // The dense output keeps the last step's k7.
-            std::mem::swap(&mut self.dense_k7, &mut self.f);
-            self.k7_in_f = false;
-        }
-        self.stats.restarts += 1;
-        self.refresh_derivative(system)
+        self.book.check_ready(system)?;
+        self.restart_now(system)
     }
 }
 

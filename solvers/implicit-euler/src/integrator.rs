@@ -3,9 +3,8 @@
 
 use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
 use railwear_ode::{
-    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, PlannedStep,
-    ROUND_OFF_ULPS, RhsError, Statistics, Step, StopTimes, begin_step, check_buffer,
-    check_initial_condition, check_ready, eval_rhs, interpolation_end, is_sliver, plan_step,
+    Bookkeeping, Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options,
+    PlannedStep, ROUND_OFF_ULPS, RhsError, Statistics, Step, eval_rhs, is_sliver, plan_step,
     step_size, wrms_norm,
 };
 
@@ -32,13 +31,11 @@ enum Failure {
     Singular,
 }
 
-/// Everything sized by the system's dimension, allocated once in `init`.
+/// Everything sized by the system's dimension, allocated once in `init`
+/// (the current time and state are in the [`Bookkeeping`]).
 #[derive(Debug, Clone)]
 struct Workspace {
     n: usize,
-    /// Current time \[s\] and state.
-    t: f64,
-    y: Vec<f64>,
     /// Start of the last step \[s\] and the state there (for interpolation).
     t_prev: f64,
     y_prev: Vec<f64>,
@@ -72,8 +69,6 @@ impl Workspace {
         let v = || vec![0.0; n];
         Self {
             n,
-            t: 0.0,
-            y: v(),
             t_prev: 0.0,
             y_prev: v(),
             yp: v(),
@@ -91,12 +86,13 @@ impl Workspace {
         }
     }
 
-    /// The next Jacobian is evaluated at the accepted state `(t, y)`; `f`
-    /// there is known exactly only right after a restart (`yp`).
-    fn jacobian_at_accepted_state(&mut self, f_known: bool) -> bool {
-        self.t_jac = self.t;
+    /// The next Jacobian is evaluated at the accepted state `(t, y)` (time
+    /// in \[s\]); `f` there is known exactly only right after a restart
+    /// (`yp`).
+    fn jacobian_at_accepted_state(&mut self, (t, y): (f64, &[f64]), f_known: bool) -> bool {
+        self.t_jac = t;
         self.branch_jac = Branch::Right;
-        self.y_jac.copy_from_slice(&self.y);
+        self.y_jac.copy_from_slice(y);
         if f_known {
             self.f_jac.copy_from_slice(&self.yp);
         }
@@ -162,15 +158,13 @@ impl Control {
 /// documentation](crate) for the algorithm and its tuning.
 #[derive(Debug, Clone)]
 pub struct ImplicitEuler {
-    options: Options,
+    /// Name, options, stop times, time, state, statistics.
+    book: Bookkeeping,
     newton: NewtonOptions,
     linear_solver: LinearSolver,
-    stop_times: StopTimes,
-    stats: Statistics,
     control: Control,
     /// Allocated by the first `init`, reused by later ones of the same size.
     ws: Option<Workspace>,
-    initialised: bool,
 }
 
 impl Default for ImplicitEuler {
@@ -185,14 +179,11 @@ impl ImplicitEuler {
     #[must_use]
     pub fn new(options: Options) -> Self {
         Self {
-            options,
+            book: Bookkeeping::new("implicit-euler", false, options),
             newton: NewtonOptions::default(),
             linear_solver: LinearSolver::Auto,
-            stop_times: StopTimes::default(),
-            stats: Statistics::default(),
             control: Control::FRESH,
             ws: None,
-            initialised: false,
         }
     }
 
@@ -243,23 +234,16 @@ impl ImplicitEuler {
     /// Whether the step size is fixed (`options.fixed_step` is set).
     #[must_use]
     pub fn is_fixed_step(&self) -> bool {
-        self.options.fixed_step.is_some()
+        self.book.options.fixed_step.is_some()
     }
 
     /// The step the adaptive controller will try next \[s\], if it has one
     /// (none before the first step and after a restart).
     #[must_use]
     pub fn next_step_size(&self) -> Option<f64> {
-        match self.options.fixed_step {
+        match self.book.options.fixed_step {
             Some(h) => Some(h),
             None => self.control.h_next,
-        }
-    }
-
-    fn workspace(&mut self) -> Result<&mut Workspace, OdeError> {
-        match (&mut self.ws, self.initialised) {
-            (Some(ws), true) => Ok(ws),
-            _ => Err(OdeError::NotInitialised),
         }
     }
 }
@@ -282,25 +266,25 @@ fn rhs_counted<S: OdeSystem + ?Sized>(
 /// branch, a new starting step, a new Jacobian.
 fn restart_at<S: OdeSystem + ?Sized>(
     system: &S,
+    book: &mut Bookkeeping,
     ws: &mut Workspace,
-    stats: &mut Statistics,
     control: &mut Control,
 ) -> Result<(), OdeError> {
     *control = Control::FRESH;
     control.restart_pending = true;
+    let t = book.t;
     ws.linear
-        .refresh_pattern(system, ws.t)
-        .map_err(|e| e.into_ode_error(ws.t))?;
-    rhs_counted(system, stats, Branch::Right, ws.t, &ws.y, &mut ws.yp)
-        .map_err(|source| OdeError::RhsFailed { t: ws.t, source })?;
+        .refresh_pattern(system, t)
+        .map_err(|e| e.into_ode_error(t))?;
+    book.evaluate_derivative(system, &mut ws.yp)?;
     control.restart_pending = false;
-    control.f_jac_known = ws.jacobian_at_accepted_state(true);
+    control.f_jac_known = ws.jacobian_at_accepted_state((t, &book.y), true);
     control.jac_point_iterate = false;
     Ok(())
 }
 
 impl ImplicitEuler {
-    /// One attempt of a step of size `h` from `(ws.t, ws.y)` to `t_new`,
+    /// One attempt of a step of size `h` from the current time and state to `t_new`,
     /// evaluating `f` at `t_new` on `branch`. On success `ws.y_new` holds
     /// the new state and the result is the weighted error estimate (0 in
     /// fixed mode, where none is computed).
@@ -314,15 +298,17 @@ impl ImplicitEuler {
         let Some(ws) = self.ws.as_mut() else {
             return Err(Failure::Newton);
         };
-        let stats = &mut self.stats;
+        let Bookkeeping {
+            options, y, stats, ..
+        } = &mut self.book;
         let control = &mut self.control;
         let newton = &self.newton;
-        let adaptive = self.options.fixed_step.is_none();
+        let adaptive = options.fixed_step.is_none();
 
-        for ((p, y), yp) in ws.y_pred.iter_mut().zip(&ws.y).zip(&ws.yp) {
+        for ((p, y), yp) in ws.y_pred.iter_mut().zip(y.iter()).zip(&ws.yp) {
             *p = y + h * yp;
         }
-        self.options.error_weights(&ws.y, &mut ws.weights);
+        options.error_weights(y, &mut ws.weights);
         ws.y_new.copy_from_slice(&ws.y_pred);
         rhs_counted(system, stats, branch, t_new, &ws.y_new, &mut ws.f_new)
             .map_err(Failure::Rhs)?;
@@ -393,7 +379,13 @@ impl ImplicitEuler {
                 rhs_counted(system, stats, branch, t_new, &ws.y_new, &mut ws.f_new)
                     .map_err(Failure::Rhs)?;
             }
-            for (((d, y), f), yk) in ws.delta.iter_mut().zip(&ws.y).zip(&ws.f_new).zip(&ws.y_new) {
+            for (((d, y), f), yk) in ws
+                .delta
+                .iter_mut()
+                .zip(y.iter())
+                .zip(&ws.f_new)
+                .zip(&ws.y_new)
+            {
                 *d = y + h * f - yk;
             }
             ws.linear.solve_real(&mut ws.delta);
@@ -443,10 +435,10 @@ impl ImplicitEuler {
             *d = 0.5 * (yn - p);
         }
         ws.linear.solve_real(&mut ws.delta);
-        for ((s, y), yn) in ws.scale.iter_mut().zip(&ws.y).zip(&ws.y_new) {
+        for ((s, y), yn) in ws.scale.iter_mut().zip(y.iter()).zip(&ws.y_new) {
             *s = y.abs().max(yn.abs());
         }
-        self.options.error_weights(&ws.scale, &mut ws.weights);
+        options.error_weights(&ws.scale, &mut ws.weights);
         let err = wrms_norm(&ws.delta, &ws.weights);
         if err.is_finite() {
             Ok(err)
@@ -457,21 +449,8 @@ impl ImplicitEuler {
 }
 
 impl IntegratorCore for ImplicitEuler {
-    /// `"implicit-euler"`.
-    fn name(&self) -> &'static str {
-        "implicit-euler"
-    }
-
-    /// The configuration; see [`IntegratorCore::options`].
-    fn options(&self) -> &Options {
-        &self.options
-    }
-
-    /// Always `false`: [`interpolate`](Self::interpolate) is linear, not
-    /// a dense output of the method's order; see
-    /// [`IntegratorCore::has_dense_output`].
-    fn has_dense_output(&self) -> bool {
-        false
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
     }
 
     /// Replaces the stop times; see [`IntegratorCore::set_stop_times`].
@@ -479,53 +458,35 @@ impl IntegratorCore for ImplicitEuler {
     /// # Errors
     /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
+        self.book.set_stop_times(times)
     }
 
-    /// Linear interpolation over the last step; see
-    /// [`IntegratorCore::interpolate`].
+    /// Linear interpolation over the last step (not a dense output of the
+    /// method's order: [`IntegratorCore::has_dense_output`] is `false`);
+    /// see [`IntegratorCore::interpolate`].
     ///
     /// # Errors
     /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
     /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let ws = match (&self.ws, self.initialised) {
-            (Some(ws), true) => ws,
-            _ => return Err(OdeError::NotInitialised),
+        let Some(ws) = &self.ws else {
+            return Err(OdeError::NotInitialised);
         };
-        check_buffer(true, ws.n, y.len())?;
-        let (t_lo, t_hi) = (ws.t_prev, ws.t);
-        if interpolation_end(t, (t_lo, &ws.y_prev), (t_hi, &ws.y), y)? {
+        if self.book.interpolation_end(t, (ws.t_prev, &ws.y_prev), y)? {
             return Ok(());
         }
+        let (t_lo, t_hi) = (ws.t_prev, self.book.t);
         let s = (t - t_lo) / (t_hi - t_lo);
-        for ((out, a), b) in y.iter_mut().zip(&ws.y_prev).zip(&ws.y) {
+        for ((out, a), b) in y.iter_mut().zip(&ws.y_prev).zip(&self.book.y) {
             *out = a + s * (b - a);
         }
         Ok(())
-    }
-
-    /// The current time \[s\] (NaN before [`Integrator::init`](railwear_ode::Integrator::init)).
-    fn time(&self) -> f64 {
-        self.ws.as_ref().map_or(f64::NAN, |ws| ws.t)
-    }
-
-    /// The current state (empty before [`Integrator::init`](railwear_ode::Integrator::init)).
-    fn state(&self) -> &[f64] {
-        self.ws.as_ref().map_or(&[], |ws| &ws.y)
-    }
-
-    /// The work done since [`Integrator::init`](railwear_ode::Integrator::init).
-    fn statistics(&self) -> Statistics {
-        self.stats
     }
 }
 
 impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        self.initialised = false;
-        check_initial_condition(system, &self.options, t0, y0)?;
+        self.book.begin_init(system, t0, y0)?;
         self.newton.validate()?;
         let n = y0.len();
         let linear = IterationMatrices::build(system, self.linear_solver, false, t0)
@@ -537,40 +498,30 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
         let Some(ws) = self.ws.as_mut() else {
             return Err(OdeError::NotInitialised);
         };
-        ws.t = t0;
         ws.t_prev = t0;
-        ws.y.copy_from_slice(y0);
         ws.y_prev.copy_from_slice(y0);
-        self.stats = Statistics::default();
-        restart_at(system, ws, &mut self.stats, &mut self.control)?;
-        self.initialised = true;
+        self.book.reset(t0, y0);
+        restart_at(system, &mut self.book, ws, &mut self.control)?;
+        self.book.initialised = true;
         Ok(())
     }
 
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        let (n, t) = {
-            let ws = self.workspace()?;
-            (ws.n, ws.t)
-        };
-        check_ready(true, n, system)?;
-        let attempts = self.stats.steps + self.stats.rejected_steps;
-        if let Some(step) = begin_step(t, t_limit, attempts, self.options.max_steps)? {
+        if let Some(step) = self.book.begin_step(system, t_limit)? {
             return Ok(step);
         }
+        let t = self.book.t;
         if self.control.restart_pending {
             self.restart_now(system)?;
         }
-        let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
+        let (t_seg, is_stop) = self.book.segment_end(t_limit);
         if is_sliver(t, t_seg) {
             return self.reach_without_a_step(system, t, t_seg, is_stop);
         }
-        let fixed = self.options.fixed_step;
-        let max_steps = self.options.max_steps;
+        let fixed = self.book.options.fixed_step;
 
         loop {
-            if self.stats.steps + self.stats.rejected_steps >= max_steps {
-                return Err(OdeError::StepBudgetExceeded { t, max_steps });
-            }
+            self.book.check_budget()?;
             let h_want = match (fixed, self.control.h_next) {
                 (Some(h), _) | (None, Some(h)) => h,
                 (None, None) => self.starting_step(system, t_seg)?,
@@ -586,15 +537,11 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
             match self.attempt(system, h, t_new, branch) {
                 Ok(err) if fixed.is_some() || err <= 1.0 => {
                     self.accept(h, t_new, err, h_want, lands);
-                    let landing = match (lands, is_stop) {
-                        (true, true) => {
-                            self.stats.restarts += 1;
-                            self.restart_now(system)?;
-                            Landing::StopTime
-                        }
-                        (true, false) => Landing::Limit,
-                        (false, _) => Landing::Interior,
-                    };
+                    let landing = Landing::after(lands, is_stop);
+                    if landing == Landing::StopTime {
+                        self.book.stats.restarts += 1;
+                        self.restart_now(system)?;
+                    }
                     return Ok(Step {
                         t_start: t,
                         t_end: t_new,
@@ -603,23 +550,24 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
                 }
                 Ok(err) => {
                     // Error test failed: shrink, never grow, and retry.
-                    self.stats.rejected_steps += 1;
+                    self.book.stats.rejected_steps += 1;
                     let ratio = (SAFETY / err.sqrt()).clamp(FAC_MIN, 1.0);
                     let h_new = h * ratio;
                     self.control.after_rejection = true;
-                    if h_new < self.options.min_step || h_new <= h_round_off {
+                    let min_step = self.book.options.min_step;
+                    if h_new < min_step || h_new <= h_round_off {
                         return Err(OdeError::StepSizeTooSmall {
                             t,
                             h: h_new,
-                            h_min: self.options.min_step.max(h_round_off),
+                            h_min: min_step.max(h_round_off),
                         });
                     }
                     self.control.h_next = Some(h_new);
                 }
                 Err(failure) => {
-                    self.stats.rejected_steps += 1;
+                    self.book.stats.rejected_steps += 1;
                     if matches!(failure, Failure::Newton) {
-                        self.stats.newton_failures += 1;
+                        self.book.stats.newton_failures += 1;
                     }
                     // First blame the Jacobian: retry at the same step with
                     // a fresh one if it is old, or if Newton failed with a
@@ -645,7 +593,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
                         });
                     }
                     let h_new = h * FAIL_SHRINK;
-                    if h_new < self.options.min_step || h_new <= h_round_off {
+                    if h_new < self.book.options.min_step || h_new <= h_round_off {
                         return Err(match failure {
                             Failure::Rhs(source) => OdeError::RhsFailed { t, source },
                             Failure::Newton => OdeError::NewtonFailed { t, h },
@@ -659,9 +607,8 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
     }
 
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        let n = self.workspace()?.n;
-        check_ready(true, n, system)?;
-        self.stats.restarts += 1;
+        self.book.check_ready(system)?;
+        self.book.stats.restarts += 1;
         self.restart_now(system)
     }
 }
@@ -683,7 +630,8 @@ impl ImplicitEuler {
             ws.y_jac.copy_from_slice(&ws.y_new);
             self.control.f_jac_known = false;
         } else {
-            self.control.f_jac_known = ws.jacobian_at_accepted_state(false);
+            self.control.f_jac_known =
+                ws.jacobian_at_accepted_state((self.book.t, &self.book.y), false);
         }
         self.control.jac_point_iterate = at_iterate;
     }
@@ -713,10 +661,10 @@ impl ImplicitEuler {
             return Err(OdeError::NotInitialised);
         };
         ws.t_prev = t;
-        ws.y_prev.copy_from_slice(&ws.y);
-        ws.t = t_seg;
+        ws.y_prev.copy_from_slice(&self.book.y);
+        self.book.t = t_seg;
         let landing = if is_stop {
-            self.stats.restarts += 1;
+            self.book.stats.restarts += 1;
             self.restart_now(system)?;
             Landing::StopTime
         } else {
@@ -734,7 +682,7 @@ impl ImplicitEuler {
         let Some(ws) = self.ws.as_mut() else {
             return Err(OdeError::NotInitialised);
         };
-        restart_at(system, ws, &mut self.stats, &mut self.control)
+        restart_at(system, &mut self.book, ws, &mut self.control)
     }
 
     /// The starting step of an adaptive run (after init and restarts):
@@ -747,20 +695,21 @@ impl ImplicitEuler {
         let Some(ws) = self.ws.as_mut() else {
             return Err(OdeError::NotInitialised);
         };
+        let book = &mut self.book;
         let (h, evaluations) = step_size::initial_step(
             system,
-            &self.options,
+            &book.options,
             1,
-            ws.t,
-            &ws.y,
+            book.t,
+            &book.y,
             &ws.yp,
             t_end,
             &mut ws.weights,
             &mut ws.y_pred,
             &mut ws.f_new,
         )
-        .map_err(|source| OdeError::RhsFailed { t: ws.t, source })?;
-        self.stats.rhs_evaluations += evaluations;
+        .map_err(|source| OdeError::RhsFailed { t: book.t, source })?;
+        book.stats.rhs_evaluations += evaluations;
         self.control.h_next = Some(h);
         Ok(h)
     }
@@ -771,25 +720,26 @@ impl ImplicitEuler {
         let Some(ws) = self.ws.as_mut() else {
             return;
         };
-        self.stats.steps += 1;
-        std::mem::swap(&mut ws.y_prev, &mut ws.y);
-        std::mem::swap(&mut ws.y, &mut ws.y_new);
+        let book = &mut self.book;
+        book.stats.steps += 1;
+        std::mem::swap(&mut ws.y_prev, &mut book.y);
+        std::mem::swap(&mut book.y, &mut ws.y_new);
         let inv_h = 1.0 / h;
-        for ((d, y), yp) in ws.yp.iter_mut().zip(&ws.y).zip(&ws.y_prev) {
+        for ((d, y), yp) in ws.yp.iter_mut().zip(&book.y).zip(&ws.y_prev) {
             *d = (y - yp) * inv_h;
         }
-        ws.t_prev = ws.t;
-        ws.t = t_new;
+        ws.t_prev = book.t;
+        book.t = t_new;
 
         let control = &mut self.control;
         control.jac_current = false;
         control.jac_age += 1;
         if control.jac_age >= self.newton.max_jacobian_age {
             control.jac_needed = true;
-            control.f_jac_known = ws.jacobian_at_accepted_state(false);
+            control.f_jac_known = ws.jacobian_at_accepted_state((book.t, &book.y), false);
             control.jac_point_iterate = false;
         }
-        if self.options.fixed_step.is_none() {
+        if book.options.fixed_step.is_none() {
             let mut upper = if control.after_rejection {
                 1.0
             } else {
@@ -805,7 +755,7 @@ impl ImplicitEuler {
             } else {
                 upper
             };
-            control.h_next = Some((h * ratio).min(self.options.max_step));
+            control.h_next = Some((h * ratio).min(book.options.max_step));
             control.after_rejection = false;
         }
     }

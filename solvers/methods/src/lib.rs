@@ -281,26 +281,25 @@ impl FromStr for Method {
 #[cfg(not(feature = "cvode"))]
 mod unavailable {
     use railwear_ode::{
-        Integrator, IntegratorCore, OdeError, OdeSystem, Options, Statistics, Step,
+        Bookkeeping, Integrator, IntegratorCore, OdeError, OdeSystem, Options, Step,
     };
 
     /// Stands in for CVODE in a build without SUNDIALS: every call fails.
     pub struct Unavailable {
-        options: Options,
+        book: Bookkeeping,
     }
 
     impl Unavailable {
         pub fn new(options: Options) -> Self {
-            Self { options }
+            Self {
+                book: Bookkeeping::new("cvode", false, options),
+            }
         }
     }
 
     impl IntegratorCore for Unavailable {
-        fn name(&self) -> &'static str {
-            "cvode"
-        }
-        fn options(&self) -> &Options {
-            &self.options
+        fn bookkeeping(&self) -> &Bookkeeping {
+            &self.book
         }
         fn set_stop_times(&mut self, _: &[f64]) -> Result<(), OdeError> {
             Err(OdeError::Unavailable("cvode"))
@@ -308,17 +307,8 @@ mod unavailable {
         fn time(&self) -> f64 {
             0.0
         }
-        fn state(&self) -> &[f64] {
-            &[]
-        }
-        fn has_dense_output(&self) -> bool {
-            false
-        }
         fn interpolate(&self, _: f64, _: &mut [f64]) -> Result<(), OdeError> {
             Err(OdeError::Unavailable("cvode"))
-        }
-        fn statistics(&self) -> Statistics {
-            Statistics::default()
         }
     }
 

@@ -1,6 +1,6 @@
 //! The solver side of the split: one interface that every integration method implements.
 
-use crate::{OdeError, OdeSystem, Options, Statistics};
+use crate::{Bookkeeping, OdeError, OdeSystem, Options, Statistics};
 
 /// How a step ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -11,6 +11,19 @@ pub enum Landing {
     Limit,
     /// Exactly on a stop time; the method has restarted past it.
     StopTime,
+}
+
+impl Landing {
+    /// How a step ended that reached the end of its segment (`lands`), a
+    /// stop time when `end_is_stop` (see [`StopTimes::segment_end`](crate::StopTimes::segment_end)).
+    #[must_use]
+    pub fn after(lands: bool, end_is_stop: bool) -> Self {
+        match (lands, end_is_stop) {
+            (true, true) => Self::StopTime,
+            (true, false) => Self::Limit,
+            (false, _) => Self::Interior,
+        }
+    }
 }
 
 /// One accepted step, from `t_start` to `t_end` \[s\].
@@ -30,12 +43,26 @@ pub struct Step {
 ///
 /// Every [`Integrator`] is an `IntegratorCore`; the split lets a concrete
 /// integrator answer `time()` or `statistics()` without naming a system type.
+///
+/// A method implements [`bookkeeping`](Self::bookkeeping),
+/// [`set_stop_times`](Self::set_stop_times) and
+/// [`interpolate`](Self::interpolate); the other methods are provided from
+/// its [`Bookkeeping`] (a method that counts its work elsewhere, like
+/// CVODE, overrides [`statistics`](Self::statistics)).
 pub trait IntegratorCore {
+    /// The method's bookkeeping: name, options, stop times, time, state,
+    /// work counters.
+    fn bookkeeping(&self) -> &Bookkeeping;
+
     /// Short name of the method, such as `"dopri5"`.
-    fn name(&self) -> &'static str;
+    fn name(&self) -> &'static str {
+        self.bookkeeping().name
+    }
 
     /// The configuration this integrator was built with.
-    fn options(&self) -> &Options;
+    fn options(&self) -> &Options {
+        &self.bookkeeping().options
+    }
 
     /// Replaces the stop times (finite, strictly increasing; those at or
     /// before the current time are ignored).
@@ -44,17 +71,23 @@ pub trait IntegratorCore {
     /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError>;
 
-    /// The current time \[s\].
-    fn time(&self) -> f64;
+    /// The current time \[s\] (NaN before [`Integrator::init`]).
+    fn time(&self) -> f64 {
+        self.bookkeeping().t
+    }
 
-    /// The current state.
-    fn state(&self) -> &[f64];
+    /// The current state (empty before [`Integrator::init`]).
+    fn state(&self) -> &[f64] {
+        &self.bookkeeping().y
+    }
 
     /// Whether [`interpolate`](Self::interpolate) is the method's own dense
     /// output, accurate to the method's order (Dormand-Prince, CVODE). When
     /// `false`, [`solve`](crate::solve) lands on output times instead of
     /// interpolating.
-    fn has_dense_output(&self) -> bool;
+    fn has_dense_output(&self) -> bool {
+        self.bookkeeping().dense_output
+    }
 
     /// Writes `y(t)` for a `t` inside the last step into `y`. At the ends of
     /// the step it returns the stored states bitwise.
@@ -66,7 +99,9 @@ pub trait IntegratorCore {
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError>;
 
     /// The work done since [`Integrator::init`].
-    fn statistics(&self) -> Statistics;
+    fn statistics(&self) -> Statistics {
+        self.bookkeeping().stats
+    }
 }
 
 /// An integration method for an [`OdeSystem`] `S`: the part of the method
@@ -139,6 +174,9 @@ pub trait Integrator<S: OdeSystem + ?Sized>: IntegratorCore {
 }
 
 impl<I: IntegratorCore + ?Sized> IntegratorCore for Box<I> {
+    fn bookkeeping(&self) -> &Bookkeeping {
+        (**self).bookkeeping()
+    }
     fn name(&self) -> &'static str {
         (**self).name()
     }
@@ -264,6 +302,25 @@ pub fn begin_step(
     attempts: u64,
     max_steps: u64,
 ) -> Result<Option<Step>, OdeError> {
+    if let Some(step) = check_limit(t, t_limit)? {
+        return Ok(Some(step));
+    }
+    if attempts >= max_steps {
+        return Err(OdeError::StepBudgetExceeded { t, max_steps });
+    }
+    Ok(None)
+}
+
+/// The check of `t_limit` \[s\] against the current time `t` \[s\] that
+/// [`begin_step`] starts with, for a method that checks its step budget
+/// elsewhere.
+///
+/// Returns `Some` zero-length step with [`Landing::Limit`] when `t_limit`
+/// equals `t` (nothing to do), `None` when a step is to be tried.
+///
+/// # Errors
+/// [`OdeError::EndBeforeStart`] if `t_limit` is NaN or before `t`.
+pub fn check_limit(t: f64, t_limit: f64) -> Result<Option<Step>, OdeError> {
     if t_limit.is_nan() || t_limit < t {
         return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
     }
@@ -273,9 +330,6 @@ pub fn begin_step(
             t_end: t,
             landing: Landing::Limit,
         }));
-    }
-    if attempts >= max_steps {
-        return Err(OdeError::StepBudgetExceeded { t, max_steps });
     }
     Ok(None)
 }

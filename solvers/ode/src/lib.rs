@@ -27,9 +27,11 @@
 //! # assert_eq!(d[0], -2.0);
 //! ```
 
+mod bookkeeping;
 pub mod colouring;
 mod error;
 mod integrator;
+mod last_step;
 mod options;
 mod solve;
 pub mod sparsity;
@@ -38,12 +40,14 @@ pub mod step_size;
 mod stop_times;
 mod system;
 
+pub use bookkeeping::Bookkeeping;
 pub use colouring::{ColouredDifferenceJacobian, ColumnColouring};
 pub use error::{OdeError, Readable};
 pub use integrator::{
     Integrator, IntegratorCore, Landing, Step, begin_step, check_buffer, check_initial_condition,
-    check_ready, interpolation_end,
+    check_limit, check_ready, interpolation_end,
 };
+pub use last_step::LastStep;
 pub use options::{AbsTol, Options, wrms_norm};
 pub use solve::{solve, solve_at};
 pub use sparsity::{PatternError, SparsityPattern};

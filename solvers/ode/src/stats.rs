@@ -32,3 +32,12 @@ pub struct Statistics {
     /// Restarts at stop times and by [`Integrator::restart`](crate::Integrator::restart).
     pub restarts: u64,
 }
+
+impl Statistics {
+    /// Attempted steps: accepted plus rejected, what
+    /// [`Options::max_steps`](crate::Options::max_steps) limits.
+    #[must_use]
+    pub fn attempts(&self) -> u64 {
+        self.steps + self.rejected_steps
+    }
+}

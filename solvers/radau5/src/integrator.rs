@@ -7,9 +7,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use railwear_ode::{
-    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, PlannedStep,
-    ROUND_OFF_ULPS, RhsError, Statistics, Step, StopTimes, check_initial_condition, eval_rhs,
-    is_sliver, plan_step, step_size,
+    Bookkeeping, Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options,
+    PlannedStep, ROUND_OFF_ULPS, RhsError, Step, check_buffer, eval_rhs, is_sliver, plan_step,
+    step_size,
 };
 
 use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
@@ -210,12 +210,11 @@ impl Tuning {
     }
 }
 
-/// Everything sized by the system's dimension, allocated in `init`.
+/// Everything sized by the system's dimension, allocated in `init` (the
+/// current time and state are in the [`Bookkeeping`]).
 #[derive(Debug)]
 struct Workspace {
     n: usize,
-    t: f64,
-    y: Vec<f64>,
     /// Start and length of the last accepted step \[s\] (dense output).
     t_prev: f64,
     h_prev: f64,
@@ -242,8 +241,6 @@ impl Workspace {
         let v = || vec![0.0; n];
         Self {
             n,
-            t: 0.0,
-            y: v(),
             t_prev: 0.0,
             h_prev: 0.0,
             f0: v(),
@@ -334,14 +331,12 @@ enum Failure {
 /// ```
 #[derive(Debug)]
 pub struct Radau5 {
-    options: Options,
+    /// Name, options, stop times, time, state, statistics.
+    book: Bookkeeping,
     tuning: Tuning,
     coeff: Coefficients,
-    stop_times: StopTimes,
-    stats: Statistics,
     control: Control,
     ws: Option<Workspace>,
-    initialised: bool,
 }
 
 impl Default for Radau5 {
@@ -358,14 +353,11 @@ impl Radau5 {
     #[must_use]
     pub fn new(options: Options) -> Self {
         Self {
-            options,
+            book: Bookkeeping::new("radau5", true, options),
             tuning: Tuning::default(),
             coeff: Coefficients::new(),
-            stop_times: StopTimes::default(),
-            stats: Statistics::default(),
             control: Control::FRESH,
             ws: None,
-            initialised: false,
         }
     }
 
@@ -400,7 +392,7 @@ impl Radau5 {
     /// The step the controller will try next \[s\], if it has one.
     #[must_use]
     pub fn next_step_size(&self) -> Option<f64> {
-        self.options.fixed_step.or(self.control.h_next)
+        self.book.options.fixed_step.or(self.control.h_next)
     }
 
     /// Forgets the history at the current point: `f(t, y)` on the right
@@ -414,28 +406,13 @@ impl Radau5 {
         self.control = Control::FRESH;
         self.control.h_next = h_next;
         self.control.restart_pending = true;
+        let t = self.book.t;
         ws.linear
-            .refresh_pattern(system, ws.t)
-            .map_err(|e| e.into_ode_error(ws.t))?;
-        self.stats.rhs_evaluations += 1;
-        eval_rhs(system, Branch::Right, ws.t, &ws.y, &mut ws.f0)
-            .map_err(|source| OdeError::RhsFailed { t: ws.t, source })?;
+            .refresh_pattern(system, t)
+            .map_err(|e| e.into_ode_error(t))?;
+        self.book.evaluate_derivative(system, &mut ws.f0)?;
         self.control.restart_pending = false;
         Ok(())
-    }
-
-    fn check_ready<S: OdeSystem + ?Sized>(&self, system: &S) -> Result<(usize, f64), OdeError> {
-        let ws = match (&self.ws, self.initialised) {
-            (Some(ws), true) => ws,
-            _ => return Err(OdeError::NotInitialised),
-        };
-        if system.dim() != ws.n {
-            return Err(OdeError::DimensionChanged {
-                expected: ws.n,
-                got: system.dim(),
-            });
-        }
-        Ok((ws.n, ws.t))
     }
 
     /// The starting step after init: `options.initial_step`, or Hairer,
@@ -448,27 +425,28 @@ impl Radau5 {
         let Some(ws) = self.ws.as_mut() else {
             return Err(OdeError::NotInitialised);
         };
+        let book = &mut self.book;
         let (h, evaluations) = step_size::initial_step(
             system,
-            &self.options,
+            &book.options,
             3,
-            ws.t,
-            &ws.y,
+            book.t,
+            &book.y,
             &ws.f0,
             t_end,
             &mut ws.weights,
             &mut ws.y_stage,
             &mut ws.err_f,
         )
-        .map_err(|source| OdeError::RhsFailed { t: ws.t, source })?;
-        self.stats.rhs_evaluations += evaluations;
+        .map_err(|source| OdeError::RhsFailed { t: book.t, source })?;
+        book.stats.rhs_evaluations += evaluations;
         self.control.h_next = Some(h);
         Ok(h)
     }
 
     /// The internal relative tolerance `rtol' = 0.1 rtol^(2/3)` of RADAU5.
     fn internal_rtol(&self) -> f64 {
-        0.1 * self.options.rtol.powf(2.0 / 3.0)
+        0.1 * self.book.options.rtol.powf(2.0 / 3.0)
     }
 
     /// One attempt of a step `h` to `t_new`, stage 3 on `branch`. On success
@@ -486,16 +464,22 @@ impl Radau5 {
         let Some(ws) = self.ws.as_mut() else {
             return Err(Failure::Newton);
         };
-        let stats = &mut self.stats;
+        let Bookkeeping {
+            options,
+            t,
+            y,
+            stats,
+            ..
+        } = &mut self.book;
+        let (t, y) = (*t, &y[..]);
         let control = &mut self.control;
         let cf = self.coeff;
         let n = ws.n;
-        let t = ws.t;
 
         // Weights of the internal tolerances: the user's weights scaled by
         // rtol / rtol' (the same factor on atol).
-        self.options.error_weights(&ws.y, &mut ws.weights);
-        let scale = self.options.rtol / rtol_int;
+        options.error_weights(y, &mut ws.weights);
+        let scale = options.rtol / rtol_int;
         ws.weights.iter_mut().for_each(|w| *w *= scale);
 
         if control.jac_needed {
@@ -506,7 +490,7 @@ impl Radau5 {
                     JacobianPoint {
                         branch: Branch::Right,
                         t,
-                        y: &ws.y,
+                        y,
                         f: &ws.f0,
                     },
                     &ws.weights,
@@ -570,7 +554,7 @@ impl Radau5 {
                 return Err(Failure::Newton);
             }
             for k in 0..3 {
-                for ((s, y), z) in ws.y_stage.iter_mut().zip(&ws.y).zip(&ws.z[k]) {
+                for ((s, y), z) in ws.y_stage.iter_mut().zip(y).zip(&ws.z[k]) {
                     *s = y + z;
                 }
                 let b = if k == 2 { branch } else { Branch::Right };
@@ -665,7 +649,7 @@ impl Radau5 {
         };
         let mut err = norm(&ws.err, &ws.weights);
         if err >= 1.0 && (control.first || control.reject) {
-            for ((s, y), e) in ws.y_stage.iter_mut().zip(&ws.y).zip(&ws.err) {
+            for ((s, y), e) in ws.y_stage.iter_mut().zip(y).zip(&ws.err) {
                 *s = y + e;
             }
             stats.rhs_evaluations += 1;
@@ -714,11 +698,12 @@ impl Radau5 {
         };
         let control = &mut self.control;
         let cf = self.coeff;
-        self.stats.steps += 1;
+        let book = &mut self.book;
+        book.stats.steps += 1;
         control.accepted_since_restart += 1;
         control.first = false;
         control.singular_in_a_row = 0;
-        if self.tuning.predictive && self.options.fixed_step.is_none() {
+        if self.tuning.predictive && book.options.fixed_step.is_none() {
             if control.accepted_since_restart > 1 {
                 let facgus =
                     (control.h_acc / h) * (err * err / control.err_acc).powf(0.25) / SAFETY;
@@ -727,13 +712,13 @@ impl Radau5 {
             control.h_acc = h;
             control.err_acc = err.max(1e-2);
         }
-        ws.t_prev = ws.t;
+        ws.t_prev = book.t;
         ws.h_prev = h;
-        ws.t = t_new;
+        book.t = t_new;
         let [z1, z2, z3] = &ws.z;
         let [k1, k2, k3] = &mut ws.cont;
         for i in 0..ws.n {
-            ws.y[i] += z3[i];
+            book.y[i] += z3[i];
             k1[i] = (z2[i] - z3[i]) / cf.c2m1;
             let ak = (z1[i] - z2[i]) / cf.c1mc2;
             let acont3 = (ak - z1[i] / cf.c1) / cf.c2;
@@ -741,21 +726,20 @@ impl Radau5 {
             k3[i] = k2[i] - acont3;
         }
         if !restart_follows {
-            self.stats.rhs_evaluations += 1;
-            if let Err(source) = eval_rhs(system, Branch::Right, ws.t, &ws.y, &mut ws.f0) {
+            if let Err(e) = book.evaluate_derivative(system, &mut ws.f0) {
                 // The step is taken; the derivative is retried before the next one.
                 control.restart_pending = true;
-                return Err(OdeError::RhsFailed { t: ws.t, source });
+                return Err(e);
             }
         }
         control.jac_current = false;
-        if let Some(h_fixed) = self.options.fixed_step {
+        if let Some(h_fixed) = book.options.fixed_step {
             control.h_next = Some(h_fixed);
             control.jac_needed = control.theta > self.tuning.jacobian_reuse_rate;
             control.reject = false;
             return Ok(());
         }
-        let mut h_new = (h / quot).min(self.options.max_step);
+        let mut h_new = (h / quot).min(book.options.max_step);
         if control.reject {
             h_new = h_new.min(h);
         }
@@ -775,32 +759,15 @@ impl Radau5 {
 }
 
 impl IntegratorCore for Radau5 {
-    /// `"radau5"`.
-    fn name(&self) -> &'static str {
-        "radau5"
-    }
-    /// The configuration.
-    fn options(&self) -> &Options {
-        &self.options
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
     }
     /// Replaces the stop times.
     ///
     /// # Errors
     /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-    /// The current time \[s\] (NaN before init).
-    fn time(&self) -> f64 {
-        self.ws.as_ref().map_or(f64::NAN, |ws| ws.t)
-    }
-    /// The current state (empty before init).
-    fn state(&self) -> &[f64] {
-        self.ws.as_ref().map_or(&[], |ws| &ws.y)
-    }
-    fn has_dense_output(&self) -> bool {
-        true
+        self.book.set_stop_times(times)
     }
     /// Evaluates the collocation polynomial of the last step at `t`.
     ///
@@ -808,37 +775,26 @@ impl IntegratorCore for Radau5 {
     /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`],
     /// [`OdeError::InterpolationOutOfRange`].
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let ws = match (&self.ws, self.initialised) {
-            (Some(ws), true) => ws,
-            _ => return Err(OdeError::NotInitialised),
+        let Some(ws) = &self.ws else {
+            return Err(OdeError::NotInitialised);
         };
-        if y.len() != ws.n {
-            return Err(OdeError::BufferLength {
-                expected: ws.n,
-                got: y.len(),
-            });
-        }
-        let (t_lo, t_hi) = (ws.t_prev, ws.t);
+        check_buffer(self.book.initialised, ws.n, y.len())?;
+        let (t_lo, t_hi) = (ws.t_prev, self.book.t);
         if !(t >= t_lo && t <= t_hi) {
             return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
         }
+        let y_hi = &self.book.y;
         if t == t_hi || ws.h_prev == 0.0 {
-            y.copy_from_slice(&ws.y);
+            y.copy_from_slice(y_hi);
             return Ok(());
         }
         let s = (t - t_hi) / ws.h_prev;
         let (c1m1, c2m1) = (self.coeff.c1m1, self.coeff.c2m1);
         let [k1, k2, k3] = &ws.cont;
         for i in 0..ws.n {
-            y[i] = ws.y[i] + s * (k1[i] + (s - c2m1) * (k2[i] + (s - c1m1) * k3[i]));
+            y[i] = y_hi[i] + s * (k1[i] + (s - c2m1) * (k2[i] + (s - c1m1) * k3[i]));
         }
         Ok(())
-    }
-    /// The work done since init. `lu_factorisations` counts pairs (the real
-    /// and the complex matrix), `linear_solves` solves with both (Newton
-    /// iterations) or with the real one (error estimates).
-    fn statistics(&self) -> Statistics {
-        self.stats
     }
 }
 
@@ -851,22 +807,19 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
     /// As [`Integrator::init`], plus [`OdeError::DenseTooLarge`] and
     /// [`OdeError::InvalidPattern`].
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        self.initialised = false;
-        check_initial_condition(system, &self.options, t0, y0)?;
+        self.book.begin_init(system, t0, y0)?;
         self.tuning.validate()?;
         let n = y0.len();
         let linear = IterationMatrices::build(system, self.tuning.linear_solver, true, t0)
             .map_err(|e| e.into_ode_error("radau5", n, t0))?;
         let mut ws = Workspace::new(n, linear);
-        ws.t = t0;
         ws.t_prev = t0;
         ws.h_prev = 0.0;
-        ws.y.copy_from_slice(y0);
         self.ws = Some(ws);
-        self.stats = Statistics::default();
+        self.book.reset(t0, y0);
         self.control = Control::FRESH;
         self.restart_now(system)?;
-        self.initialised = true;
+        self.book.initialised = true;
         Ok(())
     }
     /// Takes one step; see [`Integrator::step`].
@@ -874,29 +827,20 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
     /// # Errors
     /// As [`Integrator::step`].
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        let (_, t) = self.check_ready(system)?;
-        if t_limit.is_nan() || t_limit < t {
-            return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
+        if let Some(step) = self.book.check_limit(system, t_limit)? {
+            return Ok(step);
         }
-        if t_limit == t {
-            return Ok(Step {
-                t_start: t,
-                t_end: t,
-                landing: Landing::Limit,
-            });
-        }
+        let t = self.book.t;
         if self.control.restart_pending {
             self.restart_now(system)?;
         }
-        let (t_seg, is_stop) = self.stop_times.segment_end(t, t_limit);
+        let (t_seg, is_stop) = self.book.segment_end(t_limit);
         if is_sliver(t, t_seg) {
             // The state and the dense output stay; the interval they cover
             // ends at t_seg.
-            if let Some(ws) = self.ws.as_mut() {
-                ws.t = t_seg;
-            }
+            self.book.t = t_seg;
             let landing = if is_stop {
-                self.stats.restarts += 1;
+                self.book.stats.restarts += 1;
                 self.restart_now(system)?;
                 Landing::StopTime
             } else {
@@ -908,12 +852,9 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
                 landing,
             });
         }
-        let fixed = self.options.fixed_step;
-        let max_steps = self.options.max_steps;
+        let fixed = self.book.options.fixed_step;
         loop {
-            if self.stats.steps + self.stats.rejected_steps >= max_steps {
-                return Err(OdeError::StepBudgetExceeded { t, max_steps });
-            }
+            self.book.check_budget()?;
             let h_want = match (fixed, self.control.h_next) {
                 (Some(h), _) | (None, Some(h)) => h,
                 (None, None) => self.starting_step(system, t_seg)?,
@@ -923,23 +864,20 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
                 t_new,
                 lands,
                 branch,
-            } = plan_step(t, h_want.min(self.options.max_step), t_seg, is_stop)?;
+            } = plan_step(t, h_want.min(self.book.options.max_step), t_seg, is_stop)?;
             let h_round_off = ROUND_OFF_ULPS * f64::EPSILON * t.abs();
             let outcome = self.attempt(system, h, t_new, branch, fixed.is_some());
             let shrink = match outcome {
                 Ok((err, newt)) => {
                     let (quot, accept) = self.controller(err, newt, fixed.is_some());
                     if accept {
-                        self.accept(system, h, t_new, err, quot, lands && is_stop)?;
-                        let landing = match (lands, is_stop) {
-                            (true, true) => {
-                                self.stats.restarts += 1;
-                                self.restart_now(system)?;
-                                Landing::StopTime
-                            }
-                            (true, false) => Landing::Limit,
-                            (false, _) => Landing::Interior,
-                        };
+                        let landing = Landing::after(lands, is_stop);
+                        let restart = landing == Landing::StopTime;
+                        self.accept(system, h, t_new, err, quot, restart)?;
+                        if restart {
+                            self.book.stats.restarts += 1;
+                            self.restart_now(system)?;
+                        }
                         return Ok(Step {
                             t_start: t,
                             t_end: t_new,
@@ -947,7 +885,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
                         });
                     }
                     // Error test failed.
-                    self.stats.rejected_steps += 1;
+                    self.book.stats.rejected_steps += 1;
                     let factor = if self.control.first {
                         FIRST_SHRINK
                     } else {
@@ -958,16 +896,16 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
                     (factor, None)
                 }
                 Err(failure) => {
-                    self.stats.rejected_steps += 1;
+                    self.book.stats.rejected_steps += 1;
                     self.control.reject = true;
                     self.control.jac_needed = !self.control.jac_current;
                     let factor = match &failure {
                         Failure::NewtonSlow(f) => {
-                            self.stats.newton_failures += 1;
+                            self.book.stats.newton_failures += 1;
                             *f
                         }
                         Failure::Newton => {
-                            self.stats.newton_failures += 1;
+                            self.book.stats.newton_failures += 1;
                             FAIL_SHRINK
                         }
                         Failure::Singular => {
@@ -994,8 +932,9 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
                 return Err(as_error(failure, h, h, 0.0));
             }
             let h_new = h * factor;
-            let h_min = self.options.min_step.max(h_round_off);
-            if h_new < self.options.min_step || h_new <= h_round_off {
+            let min_step = self.book.options.min_step;
+            let h_min = min_step.max(h_round_off);
+            if h_new < min_step || h_new <= h_round_off {
                 return Err(as_error(failure, h, h_new, h_min));
             }
             self.control.h_next = Some(h_new);
@@ -1007,8 +946,8 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
     /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`], a failing
     /// right-hand side, a pattern that does not fit.
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        self.check_ready(system)?;
-        self.stats.restarts += 1;
+        self.book.check_ready(system)?;
+        self.book.stats.restarts += 1;
         self.restart_now(system)
     }
 }

@@ -74,9 +74,8 @@
 //! ```
 
 use railwear_ode::{
-    Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options, RhsError,
-    Statistics, Step, StopTimes, begin_step, check_buffer, check_initial_condition, check_ready,
-    clamp_step, eval_rhs, interpolation_end,
+    Bookkeeping, Branch, Integrator, IntegratorCore, Landing, LastStep, OdeError, OdeSystem,
+    Options, RhsError, Step, clamp_step, eval_rhs,
 };
 
 /// The classical four-stage Runge-Kutta method with the fixed step
@@ -86,35 +85,16 @@ use railwear_ode::{
 /// tolerances are validated but unused.
 #[derive(Debug, Clone)]
 pub struct Rk4 {
-    options: Options,
-    stop_times: StopTimes,
-    initialised: bool,
+    /// Name, options, stop times, time, state, statistics.
+    book: Bookkeeping,
+    /// Start of the last step, `k1` of the next one, the interpolant's slopes.
+    last: LastStep,
     /// The fixed step \[s\], read from the options at `init`.
     h: f64,
-    /// Current time \[s\].
-    t: f64,
-    /// Start of the last step \[s\] (equal to `t` before the first step).
-    t_prev: f64,
-    /// Current state.
-    y: Vec<f64>,
-    /// State at `t_prev`.
-    y_prev: Vec<f64>,
-    /// `f(t, y)` on the right branch: `k1` of the next step.
-    f: Vec<f64>,
-    /// Whether `f` holds a valid derivative (false after a failed restart).
-    f_valid: bool,
-    /// `f(t_prev, y_prev)`: the interpolant's start slope.
-    f_prev: Vec<f64>,
-    /// The interpolant's end slope when it differs from `f` (left branch
-    /// at a stop time, or the derivative before a restart).
-    f_end: Vec<f64>,
-    /// Whether the interpolant's end slope is `f` (else `f_end`).
-    end_in_f: bool,
     k2: Vec<f64>,
     k3: Vec<f64>,
     k4: Vec<f64>,
     y_stage: Vec<f64>,
-    stats: Statistics,
 }
 
 impl Default for Rk4 {
@@ -124,20 +104,6 @@ impl Default for Rk4 {
     fn default() -> Self {
         Self::new(Options::default())
     }
-}
-
-/// Evaluates the right-hand side through [`eval_rhs`] and counts it.
-#[inline]
-fn eval<S: OdeSystem + ?Sized>(
-    system: &S,
-    branch: Branch,
-    t: f64,
-    y: &[f64],
-    dydt: &mut [f64],
-    count: &mut u64,
-) -> Result<(), RhsError> {
-    *count += 1;
-    eval_rhs(system, branch, t, y, dydt)
 }
 
 /// `out = y + a k`.
@@ -155,41 +121,14 @@ impl Rk4 {
     #[must_use]
     pub fn new(options: Options) -> Self {
         Self {
-            options,
-            stop_times: StopTimes::default(),
-            initialised: false,
+            book: Bookkeeping::new("rk4", false, options),
+            last: LastStep::default(),
             h: 0.0,
-            t: 0.0,
-            t_prev: 0.0,
-            y: Vec::new(),
-            y_prev: Vec::new(),
-            f: Vec::new(),
-            f_valid: false,
-            f_prev: Vec::new(),
-            f_end: Vec::new(),
-            end_in_f: true,
             k2: Vec::new(),
             k3: Vec::new(),
             k4: Vec::new(),
             y_stage: Vec::new(),
-            stats: Statistics::default(),
         }
-    }
-
-    /// Evaluates `f` at the current state on the right branch.
-    fn refresh_derivative<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
-        self.f_valid = false;
-        eval(
-            system,
-            Branch::Right,
-            self.t,
-            &self.y,
-            &mut self.f,
-            &mut self.stats.rhs_evaluations,
-        )
-        .map_err(|source| OdeError::RhsFailed { t: self.t, source })?;
-        self.f_valid = true;
-        Ok(())
     }
 
     /// The four stages and the end derivative of a step of `h` to `t_new`;
@@ -203,24 +142,27 @@ impl Rk4 {
         branch_end: Branch,
     ) -> Result<(), RhsError> {
         let Self {
-            t,
-            y,
-            f: k1,
+            book,
+            last,
             k2,
             k3,
             k4,
             y_stage,
-            stats,
             ..
         } = self;
-        let count = &mut stats.rhs_evaluations;
-        let t_mid = *t + 0.5 * h;
+        let (t, y, k1) = (book.t, &book.y, &last.f);
+        let count = &mut book.stats.rhs_evaluations;
+        let mut eval = |branch, t, y: &[f64], dydt: &mut [f64]| {
+            *count += 1;
+            eval_rhs(system, branch, t, y, dydt)
+        };
+        let t_mid = t + 0.5 * h;
         axpy(y_stage, y, 0.5 * h, k1);
-        eval(system, Branch::Right, t_mid, y_stage, k2, count)?;
+        eval(Branch::Right, t_mid, y_stage, k2)?;
         axpy(y_stage, y, 0.5 * h, k2);
-        eval(system, Branch::Right, t_mid, y_stage, k3, count)?;
+        eval(Branch::Right, t_mid, y_stage, k3)?;
         axpy(y_stage, y, h, k3);
-        eval(system, branch_end, t_new, y_stage, k4, count)?;
+        eval(branch_end, t_new, y_stage, k4)?;
         let n = y.len();
         let (y0, s1, s2, s3, s4) = (&y[..n], &k1[..n], &k2[..n], &k3[..n], &k4[..n]);
         let h6 = h / 6.0;
@@ -228,30 +170,13 @@ impl Rk4 {
             *o = y0[i] + h6 * (s1[i] + 2.0 * (s2[i] + s3[i]) + s4[i]);
         }
         // k2 is free now: it receives f(t_new, y_new).
-        eval(system, branch_end, t_new, y_stage, k2, count)
+        eval(branch_end, t_new, y_stage, k2)
     }
 }
 
 impl IntegratorCore for Rk4 {
-    /// The method's short name, `"rk4"` ([`IntegratorCore::name`]).
-    fn name(&self) -> &'static str {
-        "rk4"
-    }
-
-    /// The configuration this integrator was built with
-    /// ([`IntegratorCore::options`]).
-    fn options(&self) -> &Options {
-        &self.options
-    }
-
-    /// The current time \[s\] ([`IntegratorCore::time`]).
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    /// The current state ([`IntegratorCore::state`]).
-    fn state(&self) -> &[f64] {
-        &self.y
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
     }
 
     /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
@@ -260,19 +185,7 @@ impl IntegratorCore for Rk4 {
     /// # Errors
     /// [`OdeError::StopTimesNotIncreasing`].
     fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.stop_times = StopTimes::new(times)?;
-        Ok(())
-    }
-
-    /// Whether [`interpolate`](Self::interpolate) is the method's own dense
-    /// output ([`IntegratorCore::has_dense_output`]): `false`.
-    fn has_dense_output(&self) -> bool {
-        false
-    }
-
-    /// The work done since `init` ([`IntegratorCore::statistics`]).
-    fn statistics(&self) -> Statistics {
-        self.stats
+        self.book.set_stop_times(times)
     }
 
     /// Cubic Hermite interpolation over the last step (see the
@@ -283,11 +196,10 @@ impl IntegratorCore for Rk4 {
     /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
     /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
     fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        check_buffer(self.initialised, self.y.len(), y.len())?;
-        let (t_lo, t_hi) = (self.t_prev, self.t);
-        if interpolation_end(t, (t_lo, &self.y_prev), (t_hi, &self.y), y)? {
+        if self.last.interpolation_end(&self.book, t, y)? {
             return Ok(());
         }
+        let (t_lo, t_hi) = (self.last.t_prev, self.book.t);
         let h = t_hi - t_lo;
         let s = (t - t_lo) / h;
         let s2 = s * s;
@@ -297,9 +209,13 @@ impl IntegratorCore for Rk4 {
         let b_y1 = 1.0 - b_y0;
         let b_f0 = h * (s3 - 2.0 * s2 + s);
         let b_f1 = h * (s3 - s2);
-        let f1 = if self.end_in_f { &self.f } else { &self.f_end };
         let n = y.len();
-        let (y0, y1, f0, f1) = (&self.y_prev[..n], &self.y[..n], &self.f_prev[..n], &f1[..n]);
+        let (y0, y1, f0, f1) = (
+            &self.last.y_prev[..n],
+            &self.book.y[..n],
+            &self.last.f_prev[..n],
+            &self.last.end_slope()[..n],
+        );
         for (i, o) in y.iter_mut().enumerate() {
             *o = b_y0 * y0[i] + b_y1 * y1[i] + b_f0 * f0[i] + b_f1 * f1[i];
         }
@@ -309,39 +225,24 @@ impl IntegratorCore for Rk4 {
 
 impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
-        self.initialised = false;
-        check_initial_condition(system, &self.options, t0, y0)?;
-        let Some(h) = self.options.fixed_step else {
+        self.book.begin_init(system, t0, y0)?;
+        let Some(h) = self.book.options.fixed_step else {
             return Err(OdeError::MissingOption {
                 method: "rk4",
                 name: "fixed_step",
             });
         };
         let n = y0.len();
-        for v in [
-            &mut self.y,
-            &mut self.y_prev,
-            &mut self.f,
-            &mut self.f_prev,
-            &mut self.f_end,
-            &mut self.k2,
-            &mut self.k3,
-            &mut self.k4,
-            &mut self.y_stage,
-        ] {
+        for v in [&mut self.k2, &mut self.k3, &mut self.k4, &mut self.y_stage] {
             v.clear();
             v.resize(n, 0.0);
         }
         self.h = h;
-        self.t = t0;
-        self.t_prev = t0;
-        self.y.copy_from_slice(y0);
-        self.y_prev.copy_from_slice(y0);
-        self.stats = Statistics::default();
-        self.refresh_derivative(system)?;
-        self.f_prev.copy_from_slice(&self.f);
-        self.end_in_f = true;
-        self.initialised = true;
+        self.book.reset(t0, y0);
+        self.last.reset(t0, y0);
+        self.last.refresh(system, &mut self.book)?;
+        self.last.f_prev.copy_from_slice(&self.last.f);
+        self.book.initialised = true;
         Ok(())
     }
 
@@ -357,16 +258,14 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
     /// the step no longer advances the time (below its round-off), or
     /// [`OdeError::RhsFailed`] naming the start of the step.
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {
-        check_ready(self.initialised, self.y.len(), system)?;
-        let t = self.t;
-        let attempts = self.stats.steps + self.stats.rejected_steps;
-        if let Some(step) = begin_step(t, t_limit, attempts, self.options.max_steps)? {
+        if let Some(step) = self.book.begin_step(system, t_limit)? {
             return Ok(step);
         }
-        if !self.f_valid {
-            self.refresh_derivative(system)?;
+        let t = self.book.t;
+        if !self.last.f_valid {
+            self.last.refresh(system, &mut self.book)?;
         }
-        let (t_end, is_stop) = self.stop_times.segment_end(t, t_limit);
+        let (t_end, is_stop) = self.book.segment_end(t_limit);
         let (h, lands) = clamp_step(t, self.h, t_end);
         let t_new = if lands { t_end } else { t + h };
         if t_new <= t {
@@ -376,34 +275,23 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
                 h_min: t.abs().next_up() - t.abs(),
             });
         }
-        let at_stop = lands && is_stop;
-        let branch_end = if at_stop { Branch::Left } else { Branch::Right };
+        let landing = Landing::after(lands, is_stop);
+        let branch_end = if landing == Landing::StopTime {
+            Branch::Left
+        } else {
+            Branch::Right
+        };
         self.stages(system, h, t_new, branch_end)
             .map_err(|source| OdeError::RhsFailed { t, source })?;
 
         // Commit: y_stage holds y_new, k2 holds f(t_new, y_new).
-        std::mem::swap(&mut self.y_prev, &mut self.y);
-        std::mem::swap(&mut self.y, &mut self.y_stage);
-        std::mem::swap(&mut self.f_prev, &mut self.f);
-        std::mem::swap(&mut self.f, &mut self.k2);
-        self.end_in_f = true;
-        self.t_prev = t;
-        self.t = t_new;
-        self.stats.steps += 1;
-
-        let landing = if at_stop {
+        self.last
+            .commit(&mut self.book, t_new, &mut self.y_stage, &mut self.k2);
+        if landing == Landing::StopTime {
             // Keep the left-branch end slope for the interpolant, restart on
             // the right branch.
-            std::mem::swap(&mut self.f_end, &mut self.f);
-            self.end_in_f = false;
-            self.stats.restarts += 1;
-            self.refresh_derivative(system)?;
-            Landing::StopTime
-        } else if lands {
-            Landing::Limit
-        } else {
-            Landing::Interior
-        };
+            self.restart_now(system)?;
+        }
         Ok(Step {
             t_start: t,
             t_end: t_new,
@@ -418,13 +306,17 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
     /// [`OdeError::NotInitialised`], [`OdeError::DimensionChanged`],
     /// [`OdeError::RhsFailed`].
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
-        check_ready(self.initialised, self.y.len(), system)?;
-        if self.end_in_f {
-            // The interpolant keeps the old end slope.
-            std::mem::swap(&mut self.f_end, &mut self.f);
-            self.end_in_f = false;
-        }
-        self.stats.restarts += 1;
-        self.refresh_derivative(system)
+        self.book.check_ready(system)?;
+        self.restart_now(system)
+    }
+}
+
+impl Rk4 {
+    /// Keeps the interpolant's end slope, counts a restart and re-evaluates
+    /// `f` on the right branch.
+    fn restart_now<S: OdeSystem + ?Sized>(&mut self, system: &S) -> Result<(), OdeError> {
+        self.last.keep_end_slope();
+        self.book.stats.restarts += 1;
+        self.last.refresh(system, &mut self.book)
     }
 }
