@@ -300,69 +300,6 @@ impl Cvode {
     }
 }
 
-impl IntegratorCore for Cvode {
-    fn bookkeeping(&self) -> &Bookkeeping {
-        &self.book
-    }
-
-    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite, strictly increasing; those at
-    /// or before the current time are ignored.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.book.set_stop_times(times)
-    }
-
-    /// Writes `y(t)` for a `t` inside the last step into `y`
-    /// ([`IntegratorCore::interpolate`]), from CVODE's interpolating polynomial (`CVodeGetDky`).
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] for a `y` of
-    /// the wrong length, [`OdeError::InterpolationOutOfRange`] outside the
-    /// last step.
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let (Some(h), true) = (self.handle.as_ref(), self.book.initialised) else {
-            return Err(OdeError::NotInitialised);
-        };
-        check_buffer(true, self.book.y.len(), y.len())?;
-        let (t_lo, t_hi) = self.last_step;
-        if !(t_lo <= t && t <= t_hi) {
-            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
-        }
-        if t == self.book.t {
-            y.copy_from_slice(&self.book.y);
-            return Ok(());
-        }
-        h.interpolate(t, y)
-    }
-
-    /// The work done since the last init ([`IntegratorCore::statistics`],
-    /// callable without naming the system type).
-    fn statistics(&self) -> Statistics {
-        let mut c = self.finished;
-        if let (true, Some(h)) = (self.counters_live, self.handle.as_ref()) {
-            c.add(&h.counters());
-        }
-        let mut s = Statistics::default();
-        s.steps = c.steps;
-        // A rejected step is one CVODE retried with a smaller step: an
-        // error-test failure or a nonlinear-solver failure of the step.
-        // Newton failures that a fresh Jacobian fixed within the step are
-        // not rejections (cvRoberts_dns: 22 rejected, 3 such failures).
-        s.rejected_steps = c.error_test_failures + c.step_solve_failures;
-        s.rhs_evaluations = c.rhs_evaluations + self.book.stats.rhs_evaluations;
-        s.jacobian_rhs_evaluations =
-            c.jacobian_rhs_evaluations + c.linear.solver.preconditioner_rhs_evaluations;
-        s.jacobian_evaluations = c.jacobian_evaluations + c.linear.own_jacobian_evaluations;
-        s.lu_factorisations = c.setups;
-        s.newton_iterations = c.newton_iterations;
-        s.newton_failures = c.convergence_failures;
-        s.restarts = self.book.stats.restarts;
-        s
-    }
-}
-
 impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.book.begin_init(system, t0, y0)?;
@@ -455,5 +392,68 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
         self.reinit_pending = true;
         self.book.stats.restarts += 1;
         Ok(())
+    }
+}
+
+impl IntegratorCore for Cvode {
+    /// Writes `y(t)` for a `t` inside the last step into `y`
+    /// ([`IntegratorCore::interpolate`]), from CVODE's interpolating polynomial (`CVodeGetDky`).
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] for a `y` of
+    /// the wrong length, [`OdeError::InterpolationOutOfRange`] outside the
+    /// last step.
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        let (Some(h), true) = (self.handle.as_ref(), self.book.initialised) else {
+            return Err(OdeError::NotInitialised);
+        };
+        check_buffer(true, self.book.y.len(), y.len())?;
+        let (t_lo, t_hi) = self.last_step;
+        if !(t_lo <= t && t <= t_hi) {
+            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
+        }
+        if t == self.book.t {
+            y.copy_from_slice(&self.book.y);
+            return Ok(());
+        }
+        h.interpolate(t, y)
+    }
+
+    /// The work done since the last init ([`IntegratorCore::statistics`],
+    /// callable without naming the system type).
+    fn statistics(&self) -> Statistics {
+        let mut c = self.finished;
+        if let (true, Some(h)) = (self.counters_live, self.handle.as_ref()) {
+            c.add(&h.counters());
+        }
+        let mut s = Statistics::default();
+        s.steps = c.steps;
+        // A rejected step is one CVODE retried with a smaller step: an
+        // error-test failure or a nonlinear-solver failure of the step.
+        // Newton failures that a fresh Jacobian fixed within the step are
+        // not rejections (cvRoberts_dns: 22 rejected, 3 such failures).
+        s.rejected_steps = c.error_test_failures + c.step_solve_failures;
+        s.rhs_evaluations = c.rhs_evaluations + self.book.stats.rhs_evaluations;
+        s.jacobian_rhs_evaluations =
+            c.jacobian_rhs_evaluations + c.linear.solver.preconditioner_rhs_evaluations;
+        s.jacobian_evaluations = c.jacobian_evaluations + c.linear.own_jacobian_evaluations;
+        s.lu_factorisations = c.setups;
+        s.newton_iterations = c.newton_iterations;
+        s.newton_failures = c.convergence_failures;
+        s.restarts = self.book.stats.restarts;
+        s
+    }
+
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
+    }
+
+    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite, strictly increasing; those at
+    /// or before the current time are ignored.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.book.set_stop_times(times)
     }
 }

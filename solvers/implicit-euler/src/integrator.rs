@@ -448,42 +448,6 @@ impl ImplicitEuler {
     }
 }
 
-impl IntegratorCore for ImplicitEuler {
-    fn bookkeeping(&self) -> &Bookkeeping {
-        &self.book
-    }
-
-    /// Replaces the stop times; see [`IntegratorCore::set_stop_times`].
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.book.set_stop_times(times)
-    }
-
-    /// Linear interpolation over the last step (not a dense output of the
-    /// method's order: [`IntegratorCore::has_dense_output`] is `false`);
-    /// see [`IntegratorCore::interpolate`].
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
-    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let Some(ws) = &self.ws else {
-            return Err(OdeError::NotInitialised);
-        };
-        if self.book.interpolation_end(t, (ws.t_prev, &ws.y_prev), y)? {
-            return Ok(());
-        }
-        let (t_lo, t_hi) = (ws.t_prev, self.book.t);
-        let s = (t - t_lo) / (t_hi - t_lo);
-        for ((out, a), b) in y.iter_mut().zip(&ws.y_prev).zip(&self.book.y) {
-            *out = a + s * (b - a);
-        }
-        Ok(())
-    }
-}
-
 impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.book.begin_init(system, t0, y0)?;
@@ -758,5 +722,41 @@ impl ImplicitEuler {
             control.h_next = Some((h * ratio).min(book.options.max_step));
             control.after_rejection = false;
         }
+    }
+}
+
+impl IntegratorCore for ImplicitEuler {
+    /// Linear interpolation over the last step (not a dense output of the
+    /// method's order: [`IntegratorCore::has_dense_output`] is `false`);
+    /// see [`IntegratorCore::interpolate`].
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
+    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        let Some(ws) = &self.ws else {
+            return Err(OdeError::NotInitialised);
+        };
+        if self.book.interpolation_end(t, (ws.t_prev, &ws.y_prev), y)? {
+            return Ok(());
+        }
+        let (t_lo, t_hi) = (ws.t_prev, self.book.t);
+        let s = (t - t_lo) / (t_hi - t_lo);
+        for ((out, a), b) in y.iter_mut().zip(&ws.y_prev).zip(&self.book.y) {
+            *out = a + s * (b - a);
+        }
+        Ok(())
+    }
+
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
+    }
+
+    /// Replaces the stop times; see [`IntegratorCore::set_stop_times`].
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.book.set_stop_times(times)
     }
 }

@@ -174,55 +174,6 @@ impl Rk4 {
     }
 }
 
-impl IntegratorCore for Rk4 {
-    fn bookkeeping(&self) -> &Bookkeeping {
-        &self.book
-    }
-
-    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
-    /// strictly increasing; those at or before the current time are ignored.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.book.set_stop_times(times)
-    }
-
-    /// Cubic Hermite interpolation over the last step (see the
-    /// [crate documentation](crate) for its accuracy). At the ends of the
-    /// step it returns the stored states bitwise.
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
-    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        if self.last.interpolation_end(&self.book, t, y)? {
-            return Ok(());
-        }
-        let (t_lo, t_hi) = (self.last.t_prev, self.book.t);
-        let h = t_hi - t_lo;
-        let s = (t - t_lo) / h;
-        let s2 = s * s;
-        let s3 = s2 * s;
-        // Hermite basis: values at both ends, slopes (times h) at both ends.
-        let b_y0 = 2.0 * s3 - 3.0 * s2 + 1.0;
-        let b_y1 = 1.0 - b_y0;
-        let b_f0 = h * (s3 - 2.0 * s2 + s);
-        let b_f1 = h * (s3 - s2);
-        let n = y.len();
-        let (y0, y1, f0, f1) = (
-            &self.last.y_prev[..n],
-            &self.book.y[..n],
-            &self.last.f_prev[..n],
-            &self.last.end_slope()[..n],
-        );
-        for (i, o) in y.iter_mut().enumerate() {
-            *o = b_y0 * y0[i] + b_y1 * y1[i] + b_f0 * f0[i] + b_f1 * f1[i];
-        }
-        Ok(())
-    }
-}
-
 impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.book.begin_init(system, t0, y0)?;
@@ -318,5 +269,54 @@ impl Rk4 {
         self.last.keep_end_slope();
         self.book.stats.restarts += 1;
         self.last.refresh(system, &mut self.book)
+    }
+}
+
+impl IntegratorCore for Rk4 {
+    /// Cubic Hermite interpolation over the last step (see the
+    /// [crate documentation](crate) for its accuracy). At the ends of the
+    /// step it returns the stored states bitwise.
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
+    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        if self.last.interpolation_end(&self.book, t, y)? {
+            return Ok(());
+        }
+        let (t_lo, t_hi) = (self.last.t_prev, self.book.t);
+        let h = t_hi - t_lo;
+        let s = (t - t_lo) / h;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        // Hermite basis: values at both ends, slopes (times h) at both ends.
+        let b_y0 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let b_y1 = 1.0 - b_y0;
+        let b_f0 = h * (s3 - 2.0 * s2 + s);
+        let b_f1 = h * (s3 - s2);
+        let n = y.len();
+        let (y0, y1, f0, f1) = (
+            &self.last.y_prev[..n],
+            &self.book.y[..n],
+            &self.last.f_prev[..n],
+            &self.last.end_slope()[..n],
+        );
+        for (i, o) in y.iter_mut().enumerate() {
+            *o = b_y0 * y0[i] + b_y1 * y1[i] + b_f0 * f0[i] + b_f1 * f1[i];
+        }
+        Ok(())
+    }
+
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
+    }
+
+    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
+    /// strictly increasing; those at or before the current time are ignored.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.book.set_stop_times(times)
     }
 }
