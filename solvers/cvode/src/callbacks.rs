@@ -55,6 +55,35 @@ pub(crate) fn panic_text(what: &str, payload: &(dyn Any + Send)) -> String {
     format!("panic in {what}: {message}")
 }
 
+/// Runs one call into the system under `catch_unwind`: its error is
+/// [`Outcome::Failed`], a panic [`Outcome::Panicked`] naming `what` panicked.
+/// Every call from a callback into the system goes through here, so that no
+/// panic crosses into CVODE.
+pub(crate) fn guarded(what: &str, call: impl FnOnce() -> Result<(), RhsError>) -> Outcome {
+    match catch_unwind(AssertUnwindSafe(call)) {
+        Ok(Ok(())) => Outcome::Done,
+        Ok(Err(e)) => Outcome::Failed(e),
+        Err(payload) => Outcome::Panicked(panic_text(what, payload.as_ref())),
+    }
+}
+
+/// [`guarded`] for an evaluation of Jacobian entries into `values` (dense,
+/// or sparse in pattern order) by `evaluate`, which fails too when an entry
+/// comes out non-finite.
+pub(crate) fn guarded_matrix(
+    what: &str,
+    values: &mut [f64],
+    evaluate: impl FnOnce(&mut [f64]) -> Result<(), RhsError>,
+) -> Outcome {
+    guarded(what, || {
+        evaluate(values)?;
+        match values.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(RhsError::NonFinite { index }),
+            None => Ok(()),
+        }
+    })
+}
+
 /// Evaluates the right-hand side on `branch` through [`eval_rhs`] (so every
 /// component is checked to be finite), turning a panic into
 /// [`Outcome::Panicked`].
@@ -65,33 +94,16 @@ pub(crate) fn guarded_rhs<S: OdeSystem + ?Sized>(
     y: &[f64],
     dydt: &mut [f64],
 ) -> Outcome {
-    match catch_unwind(AssertUnwindSafe(|| eval_rhs(system, branch, t, y, dydt))) {
-        Ok(Ok(())) => Outcome::Done,
-        Ok(Err(e)) => Outcome::Failed(e),
-        Err(payload) => Outcome::Panicked(panic_text("right-hand side", payload.as_ref())),
-    }
+    guarded("right-hand side", || eval_rhs(system, branch, t, y, dydt))
 }
 
-/// Evaluates the analytic Jacobian and checks every entry is finite, turning
-/// a panic into [`Outcome::Panicked`].
-pub(crate) fn guarded_jacobian<S: OdeSystem + ?Sized>(
-    system: &S,
-    t: f64,
-    y: &[f64],
-    jac: &mut [f64],
-) -> Outcome {
-    let run = || {
-        system.jacobian(t, y, jac)?;
-        match jac.iter().position(|v| !v.is_finite()) {
-            Some(index) => Err(RhsError::NonFinite { index }),
-            None => Ok(()),
-        }
-    };
-    match catch_unwind(AssertUnwindSafe(run)) {
-        Ok(Ok(())) => Outcome::Done,
-        Ok(Err(e)) => Outcome::Failed(e),
-        Err(payload) => Outcome::Panicked(panic_text("Jacobian", payload.as_ref())),
-    }
+/// The system behind an erased pointer made by [`CallContext::new`].
+///
+/// # Safety
+/// `system` must point at a live `&S`.
+pub(crate) unsafe fn erased<'a, S: ?Sized>(system: *const c_void) -> &'a S {
+    // SAFETY: guaranteed by the caller (CallContext::new made `system` from a `&&S`).
+    unsafe { *system.cast::<&S>() }
 }
 
 /// What went wrong in the callbacks during one call into CVODE.
@@ -117,11 +129,12 @@ unsafe fn rhs_of<S: OdeSystem + ?Sized>(
     y: &[f64],
     dydt: &mut [f64],
 ) -> Outcome {
-    // SAFETY: guaranteed by the caller (CallContext::new made `system` from a `&&S`).
-    let system: &S = unsafe { *system.cast::<&S>() };
-    guarded_rhs(system, branch, t, y, dydt)
+    // SAFETY: guaranteed by the caller.
+    guarded_rhs(unsafe { erased::<S>(system) }, branch, t, y, dydt)
 }
 
+/// The analytic dense Jacobian into `jac`, every entry checked finite.
+///
 /// # Safety
 /// `system` must point at a live `&S`.
 unsafe fn jacobian_of<S: OdeSystem + ?Sized>(
@@ -130,9 +143,9 @@ unsafe fn jacobian_of<S: OdeSystem + ?Sized>(
     y: &[f64],
     jac: &mut [f64],
 ) -> Outcome {
-    // SAFETY: guaranteed by the caller (CallContext::new made `system` from a `&&S`).
-    let system: &S = unsafe { *system.cast::<&S>() };
-    guarded_jacobian(system, t, y, jac)
+    // SAFETY: guaranteed by the caller.
+    let system = unsafe { erased::<S>(system) };
+    guarded_matrix("Jacobian", jac, |jac| system.jacobian(t, y, jac))
 }
 
 /// The Rust side of one call into CVODE: the borrowed system, the branch
@@ -303,14 +316,40 @@ pub(crate) unsafe extern "C" fn rhs_trampoline(
     ctx.finish(outcome, false)
 }
 
-/// CVODE's dense Jacobian: `jac = df/dy` at `(t, y)`, written column-major
-/// into the `SUNDenseMatrix` storage (the layout of
-/// [`OdeSystem::jacobian`]).
+/// The state CVODE passes, as a slice of length `n`.
 ///
 /// # Safety
-/// As [`rhs_trampoline`]; `jac` is the `n x n` dense matrix given to CVODE.
+/// `y` must be null or a valid serial vector that lives for `'a` and is not
+/// written meanwhile.
+pub(crate) unsafe fn state<'a>(y: N_Vector, n: usize) -> Option<&'a [f64]> {
+    // SAFETY: guaranteed by the caller.
+    unsafe { vector_data(y, n) }.map(|p| {
+        // SAFETY: `vector_data` checked the length and the pointer.
+        unsafe { std::slice::from_raw_parts(p.cast_const(), n) }
+    })
+}
+
+/// A kind of SUNDIALS matrix that CVODE's Jacobian callback
+/// ([`jacobian_callback`]) fills at `(t, y)`: dense, band or sparse.
+pub(crate) trait JacobianMatrix {
+    /// Evaluates the Jacobian at `(t, y)` into `jac` and returns CVODE's
+    /// code for the outcome.
+    ///
+    /// # Safety
+    /// `ctx` is the running call's context, `y` the state CVODE passed
+    /// (length `ctx.n`), and `jac` the non-null matrix of this kind that
+    /// was given to CVODE for the problem, distinct from `y`.
+    unsafe fn evaluate(ctx: &mut CallContext<'_>, t: f64, y: &[f64], jac: SUNMatrix) -> c_int;
+}
+
+/// CVODE's Jacobian callback for matrices of kind `M`: `jac = df/dy` at
+/// `(t, y)`, after the checks every kind shares (context, state, matrix).
+///
+/// # Safety
+/// As [`rhs_trampoline`]; `jac` is the `n x n` matrix of kind `M` given to
+/// CVODE.
 #[allow(clippy::too_many_arguments)]
-pub(crate) unsafe extern "C" fn jacobian_trampoline(
+pub(crate) unsafe extern "C" fn jacobian_callback<M: JacobianMatrix>(
     t: f64,
     y: N_Vector,
     _fy: N_Vector,
@@ -324,30 +363,38 @@ pub(crate) unsafe extern "C" fn jacobian_trampoline(
     let Some(ctx) = (unsafe { context(user_data) }) else {
         return UNRECOVERABLE;
     };
-    let n = ctx.n;
-    // SAFETY: CVODE passes a valid serial vector cloned from ours.
-    let Some(yp) = (unsafe { vector_data(y, n) }) else {
+    // SAFETY: CVODE passes a valid serial vector cloned from ours, not
+    // written during the callback.
+    let Some(y) = (unsafe { state(y, ctx.n) }) else {
         return ctx.invalid("vector");
     };
     if jac.is_null() {
         return ctx.invalid("matrix");
     }
-    // SAFETY: `jac` is the dense matrix created by Handle::new (non-null).
-    let (len, data) = unsafe { (SUNDenseMatrix_LData(jac), SUNDenseMatrix_Data(jac)) };
-    if data.is_null() || usize::try_from(len).ok() != n.checked_mul(n) {
-        return ctx.invalid("matrix");
+    // SAFETY: the context is the running call's, `jac` is non-null and the
+    // matrix CVODE was given for kind M.
+    unsafe { M::evaluate(ctx, t, y, jac) }
+}
+
+/// The dense Jacobian, written column-major into the `SUNDenseMatrix`
+/// storage (the layout of [`OdeSystem::jacobian`]).
+pub(crate) struct Dense;
+
+impl JacobianMatrix for Dense {
+    unsafe fn evaluate(ctx: &mut CallContext<'_>, t: f64, y: &[f64], jac: SUNMatrix) -> c_int {
+        let n = ctx.n;
+        // SAFETY: `jac` is the dense matrix created by Handle::new (non-null).
+        let (len, data) = unsafe { (SUNDenseMatrix_LData(jac), SUNDenseMatrix_Data(jac)) };
+        if data.is_null() || usize::try_from(len).ok() != n.checked_mul(n) {
+            return ctx.invalid("matrix");
+        }
+        // SAFETY: `data` holds n * n contiguous f64 (column-major, leading
+        // dimension n) owned by CVODE, distinct from the vector `y`.
+        let jac = unsafe { std::slice::from_raw_parts_mut(data, n * n) };
+        // SAFETY: as in rhs_trampoline.
+        let outcome = unsafe { (ctx.jacobian)(ctx.system, t, y, jac) };
+        ctx.finish(outcome, true)
     }
-    // SAFETY: `data` holds n * n contiguous f64 (column-major, leading
-    // dimension n) owned by CVODE, distinct from the vector `y`.
-    let (y, jac) = unsafe {
-        (
-            std::slice::from_raw_parts(yp.cast_const(), n),
-            std::slice::from_raw_parts_mut(data, n * n),
-        )
-    };
-    // SAFETY: as in rhs_trampoline.
-    let outcome = unsafe { (ctx.jacobian)(ctx.system, t, y, jac) };
-    ctx.finish(outcome, true)
 }
 
 /// The last message CVODE reported (error or warning), kept instead of

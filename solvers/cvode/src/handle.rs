@@ -20,7 +20,7 @@ use sundials_sys::{
 
 use crate::CvodeSettings;
 use crate::callbacks::{
-    CallContext, ContextSlot, MessageLog, error_handler, jacobian_trampoline, rhs_trampoline,
+    CallContext, ContextSlot, Dense, MessageLog, error_handler, jacobian_callback, rhs_trampoline,
 };
 use crate::linear_solver::LinearPlan;
 use crate::parts::{LinearCounters, LinearParts};
@@ -340,7 +340,11 @@ impl Handle {
         if on == self.analytic_jacobian {
             return Ok(());
         }
-        let jac: sundials_sys::CVLsJacFn = if on { Some(jacobian_trampoline) } else { None };
+        let jac: sundials_sys::CVLsJacFn = if on {
+            Some(jacobian_callback::<Dense>)
+        } else {
+            None
+        };
         // SAFETY: memory is valid and has a linear solver attached.
         check(
             "CVodeSetJacFn",

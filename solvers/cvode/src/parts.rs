@@ -21,13 +21,13 @@ use sundials_sys::{
     sunindextype,
 };
 
+use crate::callbacks::jacobian_callback;
 use crate::handle::{check, not_null, sundials_error};
 use crate::linear_solver::{
     LinearPlan, LinearSolverStatistics, LinearWork, PlanKind, PreconditionerPlan, same_objects,
 };
 use crate::sparse_callbacks::{
-    band_jacobian, jacobi_setup, jacobi_solve, jacobian_times_setup, jacobian_times_vector,
-    sparse_jacobian,
+    Band, Sparse, jacobi_setup, jacobi_solve, jacobian_times_setup, jacobian_times_vector,
 };
 
 /// `SUNKLU_REINIT_FULL` (`sunlinsol_klu.h`): re-allocate for a new nnz.
@@ -212,7 +212,7 @@ impl LinearParts {
                     if self.plan.values.is_some() {
                         check(
                             "CVodeSetJacFn",
-                            CVodeSetJacFn(memory, Some(band_jacobian)),
+                            CVodeSetJacFn(memory, Some(jacobian_callback::<Band>)),
                             t,
                         )?;
                     }
@@ -220,7 +220,7 @@ impl LinearParts {
                 PlanKind::Klu { .. } => {
                     check(
                         "CVodeSetJacFn",
-                        CVodeSetJacFn(memory, Some(sparse_jacobian)),
+                        CVodeSetJacFn(memory, Some(jacobian_callback::<Sparse>)),
                         t,
                     )?;
                 }

@@ -9,7 +9,7 @@
 use std::ffi::{c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use railwear_ode::{OdeSystem, RhsError};
+use railwear_ode::{OdeSystem, RhsError, SparsityPattern};
 use sundials_sys::{
     CSC_MAT, N_Vector, SUNBandMatrix_Columns, SUNBandMatrix_Data, SUNBandMatrix_LDim,
     SUNBandMatrix_LowerBandwidth, SUNBandMatrix_StoredUpperBandwidth, SUNBandMatrix_UpperBandwidth,
@@ -18,8 +18,8 @@ use sundials_sys::{
 };
 
 use crate::callbacks::{
-    CallContext, JacFn, Outcome, RECOVERABLE, SUCCESS, UNRECOVERABLE, context, panic_text,
-    vector_data,
+    CallContext, JacFn, JacobianMatrix, Outcome, RECOVERABLE, SUCCESS, UNRECOVERABLE, context,
+    erased, guarded_matrix, panic_text, state, vector_data,
 };
 use crate::linear_solver::{LinearWork, ValueSource};
 
@@ -43,6 +43,9 @@ impl SparseFns {
     }
 }
 
+/// The sparse Jacobian's values (pattern order) into `values`, every entry
+/// checked finite.
+///
 /// # Safety
 /// `system` must point at a live `&S`.
 unsafe fn sparse_jacobian_of<S: OdeSystem + ?Sized>(
@@ -51,20 +54,11 @@ unsafe fn sparse_jacobian_of<S: OdeSystem + ?Sized>(
     y: &[f64],
     values: &mut [f64],
 ) -> Outcome {
-    // SAFETY: guaranteed by the caller (CallContext::new made `system` from a `&&S`).
-    let system: &S = unsafe { *system.cast::<&S>() };
-    let run = || {
-        system.sparse_jacobian(t, y, values)?;
-        match values.iter().position(|v| !v.is_finite()) {
-            Some(index) => Err(RhsError::NonFinite { index }),
-            None => Ok(()),
-        }
-    };
-    match catch_unwind(AssertUnwindSafe(run)) {
-        Ok(Ok(())) => Outcome::Done,
-        Ok(Err(e)) => Outcome::Failed(e),
-        Err(payload) => Outcome::Panicked(panic_text("sparse Jacobian", payload.as_ref())),
-    }
+    // SAFETY: guaranteed by the caller.
+    let system = unsafe { erased::<S>(system) };
+    guarded_matrix("sparse Jacobian", values, |values| {
+        system.sparse_jacobian(t, y, values)
+    })
 }
 
 /// # Safety
@@ -73,8 +67,8 @@ unsafe fn pattern_key_of<S: OdeSystem + ?Sized>(
     system: *const c_void,
     t: f64,
 ) -> Result<u64, String> {
-    // SAFETY: as in sparse_jacobian_of.
-    let system: &S = unsafe { *system.cast::<&S>() };
+    // SAFETY: guaranteed by the caller.
+    let system = unsafe { erased::<S>(system) };
     catch_unwind(AssertUnwindSafe(|| system.jacobian_pattern_key(t)))
         .map_err(|payload| panic_text("Jacobian pattern key", payload.as_ref()))
 }
@@ -98,19 +92,6 @@ unsafe fn context_and_work<'a>(
     // SAFETY: `linear` points at the handle's boxed workspace, distinct
     // from the context.
     Some((ctx, unsafe { &mut *work }))
-}
-
-/// The state CVODE passes, as a slice of length `n`.
-///
-/// # Safety
-/// `y` must be null or a valid serial vector that lives for `'a` and is not
-/// written meanwhile.
-unsafe fn state<'a>(y: N_Vector, n: usize) -> Option<&'a [f64]> {
-    // SAFETY: guaranteed by the caller.
-    unsafe { vector_data(y, n) }.map(|p| {
-        // SAFETY: `vector_data` checked the length and the pointer.
-        unsafe { std::slice::from_raw_parts(p.cast_const(), n) }
-    })
 }
 
 /// Evaluates the Jacobian values at `(t, y)` into `work.values` (pattern
@@ -170,155 +151,166 @@ fn evaluate_values(ctx: &mut CallContext<'_>, work: &mut LinearWork, t: f64, y: 
     code
 }
 
-/// CVODE's band Jacobian: the values at `(t, y)` written into the
-/// `SUNBandMatrix` (entries of the pattern outside the band are dropped).
-///
-/// # Safety
-/// Called by CVODE only, with the handle's context slot as `user_data`
-/// and the band matrix built for the problem.
-#[allow(clippy::too_many_arguments)]
-pub(crate) unsafe extern "C" fn band_jacobian(
+/// [`evaluate_values`], then the pattern the values are in and the values;
+/// `Err` is CVODE's code when either is missing.
+fn fresh_values<'w>(
+    ctx: &mut CallContext<'_>,
+    work: &'w mut LinearWork,
     t: f64,
-    y: N_Vector,
-    _fy: N_Vector,
-    jac: SUNMatrix,
-    user_data: *mut c_void,
-    _tmp1: N_Vector,
-    _tmp2: N_Vector,
-    _tmp3: N_Vector,
-) -> c_int {
-    // SAFETY: CVODE passes our user data.
-    let Some((ctx, work)) = (unsafe { context_and_work(user_data) }) else {
-        return UNRECOVERABLE;
-    };
-    let n = work.n;
-    // SAFETY: CVODE passes a valid serial vector of length n.
-    let Some(y) = (unsafe { state(y, n) }) else {
-        return ctx.invalid("vector");
-    };
-    if jac.is_null() {
-        return ctx.invalid("matrix");
-    }
-    // SAFETY: `jac` is the band matrix built for this problem (non-null).
-    let (columns, data, ldim, smu, mu, ml) = unsafe {
-        (
-            SUNBandMatrix_Columns(jac),
-            SUNBandMatrix_Data(jac),
-            SUNBandMatrix_LDim(jac),
-            SUNBandMatrix_StoredUpperBandwidth(jac),
-            SUNBandMatrix_UpperBandwidth(jac),
-            SUNBandMatrix_LowerBandwidth(jac),
-        )
-    };
-    let as_usize = |v: i64| usize::try_from(v).ok();
-    let (Some(columns), Some(ldim), Some(smu), Some(mu), Some(ml)) = (
-        as_usize(columns),
-        as_usize(ldim),
-        as_usize(smu),
-        as_usize(mu),
-        as_usize(ml),
-    ) else {
-        return ctx.invalid("band matrix");
-    };
-    if data.is_null() || columns != n || smu < mu || ldim < smu + ml + 1 {
-        return ctx.invalid("band matrix");
-    }
+    y: &[f64],
+) -> Result<(&'w SparsityPattern, &'w [f64]), c_int> {
     let code = evaluate_values(ctx, work, t, y);
     if code != SUCCESS {
-        return code;
+        return Err(code);
     }
-    let Some(p) = &work.pattern else {
-        return ctx.invalid("linear solver set-up (no pattern)");
-    };
-    // SAFETY: the band matrix stores n columns of ldim entries each,
-    // contiguous, owned by CVODE and distinct from `y` and the workspace.
-    let band = unsafe { std::slice::from_raw_parts_mut(data, n * ldim) };
-    band.iter_mut().for_each(|v| *v = 0.0);
-    for j in 0..n {
-        for k in p.col_starts()[j]..p.col_starts()[j + 1] {
-            let i = p.row_indices()[k];
-            // Entry (i, j) is stored at column j, offset smu + i - j.
-            if i + mu >= j && i <= j + ml {
-                band[j * ldim + smu + i - j] = work.values[k];
-            }
-        }
+    let work: &'w LinearWork = work;
+    match &work.pattern {
+        Some(p) => Ok((p, &work.values)),
+        None => Err(ctx.invalid("linear solver set-up (no pattern)")),
     }
-    SUCCESS
 }
 
-/// CVODE's sparse Jacobian: the CSC structure and values at `(t, y)`
-/// written into the `SUNSparseMatrix` (CVODE zeroes the whole matrix,
-/// structure included, before each call).
+/// [`evaluate_values`] at the state CVODE passes, for the GMRES callbacks,
+/// which count these evaluations themselves (CVODE does not).
 ///
 /// # Safety
-/// As [`band_jacobian`], with the sparse matrix built for the problem.
-#[allow(clippy::too_many_arguments)]
-pub(crate) unsafe extern "C" fn sparse_jacobian(
+/// `y` must be null or a valid serial vector, not written during the call.
+unsafe fn evaluate_own(
+    ctx: &mut CallContext<'_>,
+    work: &mut LinearWork,
     t: f64,
     y: N_Vector,
-    _fy: N_Vector,
-    jac: SUNMatrix,
-    user_data: *mut c_void,
-    _tmp1: N_Vector,
-    _tmp2: N_Vector,
-    _tmp3: N_Vector,
 ) -> c_int {
-    // SAFETY: CVODE passes our user data.
-    let Some((ctx, work)) = (unsafe { context_and_work(user_data) }) else {
-        return UNRECOVERABLE;
-    };
-    let n = work.n;
-    // SAFETY: CVODE passes a valid serial vector of length n.
-    let Some(y) = (unsafe { state(y, n) }) else {
+    // SAFETY: guaranteed by the caller.
+    let Some(y) = (unsafe { state(y, work.n) }) else {
         return ctx.invalid("vector");
     };
-    if jac.is_null() {
-        return ctx.invalid("matrix");
+    work.own_evaluations += 1;
+    evaluate_values(ctx, work, t, y)
+}
+
+/// The linear workspace of the running call, for the band and sparse
+/// Jacobians (null outside them: CVODE is then told the failure is
+/// unrecoverable).
+///
+/// # Safety
+/// `ctx.linear` must be null or the handle's workspace, distinct from the
+/// context and not accessed elsewhere until `CVode` returns.
+unsafe fn linear_work<'w>(ctx: &CallContext<'_>) -> Option<&'w mut LinearWork> {
+    // SAFETY: guaranteed by the caller.
+    unsafe { ctx.linear.as_mut() }
+}
+
+/// The band Jacobian: the values at `(t, y)` written into the
+/// `SUNBandMatrix` (entries of the pattern outside the band are dropped).
+pub(crate) struct Band;
+
+impl JacobianMatrix for Band {
+    unsafe fn evaluate(ctx: &mut CallContext<'_>, t: f64, y: &[f64], jac: SUNMatrix) -> c_int {
+        // SAFETY: set by Handle::run for the band solver.
+        let Some(work) = (unsafe { linear_work(ctx) }) else {
+            return UNRECOVERABLE;
+        };
+        let n = work.n;
+        // SAFETY: `jac` is the band matrix built for this problem (non-null).
+        let (columns, data, ldim, smu, mu, ml) = unsafe {
+            (
+                SUNBandMatrix_Columns(jac),
+                SUNBandMatrix_Data(jac),
+                SUNBandMatrix_LDim(jac),
+                SUNBandMatrix_StoredUpperBandwidth(jac),
+                SUNBandMatrix_UpperBandwidth(jac),
+                SUNBandMatrix_LowerBandwidth(jac),
+            )
+        };
+        let as_usize = |v: i64| usize::try_from(v).ok();
+        let (Some(columns), Some(ldim), Some(smu), Some(mu), Some(ml)) = (
+            as_usize(columns),
+            as_usize(ldim),
+            as_usize(smu),
+            as_usize(mu),
+            as_usize(ml),
+        ) else {
+            return ctx.invalid("band matrix");
+        };
+        if data.is_null() || columns != n || smu < mu || ldim < smu + ml + 1 {
+            return ctx.invalid("band matrix");
+        }
+        let (p, values) = match fresh_values(ctx, work, t, y) {
+            Ok(fresh) => fresh,
+            Err(code) => return code,
+        };
+        // SAFETY: the band matrix stores n columns of ldim entries each,
+        // contiguous, owned by CVODE and distinct from `y` and the workspace.
+        let band = unsafe { std::slice::from_raw_parts_mut(data, n * ldim) };
+        band.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..n {
+            for k in p.col_starts()[j]..p.col_starts()[j + 1] {
+                let i = p.row_indices()[k];
+                // Entry (i, j) is stored at column j, offset smu + i - j.
+                if i + mu >= j && i <= j + ml {
+                    band[j * ldim + smu + i - j] = values[k];
+                }
+            }
+        }
+        SUCCESS
     }
-    let code = evaluate_values(ctx, work, t, y);
-    if code != SUCCESS {
-        return code;
+}
+
+/// The sparse Jacobian: the CSC structure and values at `(t, y)` written
+/// into the `SUNSparseMatrix` (CVODE zeroes the whole matrix, structure
+/// included, before each call).
+pub(crate) struct Sparse;
+
+impl JacobianMatrix for Sparse {
+    unsafe fn evaluate(ctx: &mut CallContext<'_>, t: f64, y: &[f64], jac: SUNMatrix) -> c_int {
+        // SAFETY: set by Handle::run for the KLU solver.
+        let Some(work) = (unsafe { linear_work(ctx) }) else {
+            return UNRECOVERABLE;
+        };
+        let n = work.n;
+        let (p, values) = match fresh_values(ctx, work, t, y) {
+            Ok(fresh) => fresh,
+            Err(code) => return code,
+        };
+        // SAFETY: `jac` is the sparse matrix built for this problem (non-null).
+        let (kind, columns, capacity, data, rows, starts) = unsafe {
+            (
+                SUNSparseMatrix_SparseType(jac),
+                SUNSparseMatrix_Columns(jac),
+                SUNSparseMatrix_NNZ(jac),
+                SUNSparseMatrix_Data(jac),
+                SUNSparseMatrix_IndexValues(jac),
+                SUNSparseMatrix_IndexPointers(jac),
+            )
+        };
+        let nnz = p.nnz();
+        let fits = u32::try_from(kind).ok() == Some(CSC_MAT)
+            && usize::try_from(columns).ok() == Some(n)
+            && usize::try_from(capacity).is_ok_and(|c| c >= nnz);
+        if !fits || data.is_null() || rows.is_null() || starts.is_null() {
+            return ctx.invalid("sparse matrix");
+        }
+        // SAFETY: a CSC matrix of n columns and capacity >= nnz holds n + 1
+        // column pointers and at least nnz row indices and values, owned by
+        // CVODE and distinct from each other, `y` and the workspace.
+        let (data, rows, starts) = unsafe {
+            (
+                std::slice::from_raw_parts_mut(data, nnz),
+                std::slice::from_raw_parts_mut(rows, nnz),
+                std::slice::from_raw_parts_mut(starts, n + 1),
+            )
+        };
+        let index = |v: usize| i64::try_from(v).unwrap_or(i64::MAX);
+        for (s, &c) in starts.iter_mut().zip(p.col_starts()) {
+            *s = index(c);
+        }
+        for (r, &i) in rows.iter_mut().zip(p.row_indices()) {
+            *r = index(i);
+        }
+        data.copy_from_slice(values);
+        SUCCESS
     }
-    let Some(p) = &work.pattern else {
-        return ctx.invalid("linear solver set-up (no pattern)");
-    };
-    // SAFETY: `jac` is the sparse matrix built for this problem (non-null).
-    let (kind, columns, capacity, data, rows, starts) = unsafe {
-        (
-            SUNSparseMatrix_SparseType(jac),
-            SUNSparseMatrix_Columns(jac),
-            SUNSparseMatrix_NNZ(jac),
-            SUNSparseMatrix_Data(jac),
-            SUNSparseMatrix_IndexValues(jac),
-            SUNSparseMatrix_IndexPointers(jac),
-        )
-    };
-    let nnz = p.nnz();
-    let fits = u32::try_from(kind).ok() == Some(CSC_MAT)
-        && usize::try_from(columns).ok() == Some(n)
-        && usize::try_from(capacity).is_ok_and(|c| c >= nnz);
-    if !fits || data.is_null() || rows.is_null() || starts.is_null() {
-        return ctx.invalid("sparse matrix");
-    }
-    // SAFETY: a CSC matrix of n columns and capacity >= nnz holds n + 1
-    // column pointers and at least nnz row indices and values, owned by
-    // CVODE and distinct from each other, `y` and the workspace.
-    let (data, rows, starts) = unsafe {
-        (
-            std::slice::from_raw_parts_mut(data, nnz),
-            std::slice::from_raw_parts_mut(rows, nnz),
-            std::slice::from_raw_parts_mut(starts, n + 1),
-        )
-    };
-    let index = |v: usize| i64::try_from(v).unwrap_or(i64::MAX);
-    for (s, &c) in starts.iter_mut().zip(p.col_starts()) {
-        *s = index(c);
-    }
-    for (r, &i) in rows.iter_mut().zip(p.row_indices()) {
-        *r = index(i);
-    }
-    data.copy_from_slice(&work.values);
-    SUCCESS
 }
 
 /// GMRES's Jacobian-times-vector set-up: the sparse Jacobian's values at
@@ -337,11 +329,7 @@ pub(crate) unsafe extern "C" fn jacobian_times_setup(
         return UNRECOVERABLE;
     };
     // SAFETY: CVODE passes a valid serial vector of length n.
-    let Some(y) = (unsafe { state(y, work.n) }) else {
-        return ctx.invalid("vector");
-    };
-    work.own_evaluations += 1;
-    evaluate_values(ctx, work, t, y)
+    unsafe { evaluate_own(ctx, work, t, y) }
 }
 
 /// GMRES's Jacobian-times-vector: `Jv = J v` with the values of the last
@@ -373,11 +361,7 @@ pub(crate) unsafe extern "C" fn jacobian_times_vector(
     }
     if !work.have_values {
         // SAFETY: as above.
-        let Some(y) = (unsafe { state(y, n) }) else {
-            return ctx.invalid("vector");
-        };
-        work.own_evaluations += 1;
-        let code = evaluate_values(ctx, work, t, y);
+        let code = unsafe { evaluate_own(ctx, work, t, y) };
         if code != SUCCESS {
             return code;
         }
@@ -425,11 +409,7 @@ pub(crate) unsafe extern "C" fn jacobi_setup(
     let fresh = jok == 0 || !work.have_values;
     if fresh {
         // SAFETY: CVODE passes a valid serial vector of length n.
-        let Some(y) = (unsafe { state(y, work.n) }) else {
-            return ctx.invalid("vector");
-        };
-        work.own_evaluations += 1;
-        let code = evaluate_values(ctx, work, t, y);
+        let code = unsafe { evaluate_own(ctx, work, t, y) };
         if code != SUCCESS {
             return code;
         }
