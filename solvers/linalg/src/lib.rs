@@ -52,6 +52,7 @@ use faer::sparse::linalg::lu::{
     LuRef, LuSymbolicParams, NumericLu, SymbolicLu, factorize_symbolic_lu,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::traits::ComplexField;
 use faer::{Conj, MatMut, MatRef, Par, c64};
 use railwear_ode::{
     Branch, ColouredDifferenceJacobian, FiniteDifferenceJacobian, OdeError, OdeSystem, RhsError,
@@ -293,6 +294,31 @@ pub enum SetupError {
     Analysis(String),
 }
 
+/// faer's numeric sparse LU into `lu`, for the symbolic analysis
+/// `symbolic`, of the `n x n` matrix with `values` on the union pattern
+/// (`col_ptr`, `row_idx`, CSC): the step the real and the complex
+/// iteration matrices share.
+fn factorise_numeric<T: ComplexField>(
+    symbolic: &SymbolicLu<usize>,
+    lu: &mut NumericLu<usize, T>,
+    (n, col_ptr, row_idx): (usize, &[usize], &[usize]),
+    values: &[T],
+    scratch: &mut MemBuffer,
+) -> Result<(), Singular> {
+    let sym = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
+    let stack = MemStack::new(scratch);
+    symbolic
+        .factorize_numeric_lu(
+            lu,
+            SparseColMatRef::new(sym, values),
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map_err(|_| Singular)?;
+    Ok(())
+}
+
 impl Sparse {
     fn new<S: OdeSystem + ?Sized>(
         system: &S,
@@ -389,28 +415,15 @@ impl Sparse {
             return Err(Singular);
         }
         let n = self.n;
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
-        let stack = MemStack::new(&mut self.scratch);
-        self.symbolic
-            .factorize_numeric_lu(
-                &mut self.real_lu,
-                SparseColMatRef::new(sym, &self.real_values),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .map_err(|_| Singular)?;
-        // faer's sparse LU does not report a zero pivot: a solve with a
-        // vector of ones shows it as a non-finite result (one solve, a
-        // fraction of the factorisation's cost).
+        factorise_numeric(
+            &self.symbolic,
+            &mut self.real_lu,
+            (n, &self.col_ptr, &self.row_idx),
+            &self.real_values,
+            &mut self.scratch,
+        )?;
         self.real_factorised = true;
-        let mut probe = std::mem::take(&mut self.probe);
-        probe.clear();
-        probe.resize(n, 1.0);
-        self.solve_real(&mut probe);
-        let finite = probe.iter().all(|v| v.is_finite());
-        self.probe = probe;
-        if !finite {
+        if !self.probe_is_finite(n, Self::solve_real) {
             self.real_factorised = false;
             return Err(Singular);
         }
@@ -440,31 +453,39 @@ impl Sparse {
             return Err(Singular);
         }
         let n = self.n;
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx);
-        let stack = MemStack::new(&mut self.scratch);
-        self.symbolic
-            .factorize_numeric_lu(
-                &mut self.complex_lu,
-                SparseColMatRef::new(sym, &self.complex_values),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .map_err(|_| Singular)?;
-        // As for the real matrix: a zero pivot shows in a probe solve.
+        factorise_numeric(
+            &self.symbolic,
+            &mut self.complex_lu,
+            (n, &self.col_ptr, &self.row_idx),
+            &self.complex_values,
+            &mut self.scratch,
+        )?;
         self.complex_factorised = true;
-        let mut probe = std::mem::take(&mut self.probe);
-        probe.clear();
-        probe.resize(2 * n, 1.0);
-        let (re, im) = probe.split_at_mut(n);
-        self.solve_complex(re, im);
-        let finite = probe.iter().all(|v| v.is_finite());
-        self.probe = probe;
-        if !finite {
+        // The probe holds the real and the imaginary parts.
+        let solve = |this: &mut Self, probe: &mut [f64]| {
+            let (re, im) = probe.split_at_mut(n);
+            this.solve_complex(re, im);
+        };
+        if !self.probe_is_finite(2 * n, solve) {
             self.complex_factorised = false;
             return Err(Singular);
         }
         Ok(())
+    }
+
+    /// Whether a solve with the matrix just factorised keeps a vector of
+    /// `len` ones finite (`solve` is the real solve, or the complex one on
+    /// the real and imaginary halves). faer's sparse LU does not report a
+    /// zero pivot: this probe shows it as a non-finite result (one solve, a
+    /// fraction of the factorisation's cost).
+    fn probe_is_finite(&mut self, len: usize, solve: impl FnOnce(&mut Self, &mut [f64])) -> bool {
+        let mut probe = std::mem::take(&mut self.probe);
+        probe.clear();
+        probe.resize(len, 1.0);
+        solve(self, &mut probe);
+        let finite = probe.iter().all(|v| v.is_finite());
+        self.probe = probe;
+        finite
     }
 
     fn solve_real(&mut self, v: &mut [f64]) {
