@@ -5,7 +5,7 @@ use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
 use railwear_ode::{
     Bookkeeping, Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options,
     PlannedStep, ROUND_OFF_ULPS, RhsError, Statistics, Step, eval_rhs, is_sliver, plan_step,
-    step_size, wrms_norm,
+    wrms_norm,
 };
 
 use crate::NewtonOptions;
@@ -659,21 +659,10 @@ impl ImplicitEuler {
         let Some(ws) = self.ws.as_mut() else {
             return Err(OdeError::NotInitialised);
         };
-        let book = &mut self.book;
-        let (h, evaluations) = step_size::initial_step(
-            system,
-            &book.options,
-            1,
-            book.t,
-            &book.y,
-            &ws.yp,
-            t_end,
-            &mut ws.weights,
-            &mut ws.y_pred,
-            &mut ws.f_new,
-        )
-        .map_err(|source| OdeError::RhsFailed { t: book.t, source })?;
-        book.stats.rhs_evaluations += evaluations;
+        let scratch = (&mut ws.weights[..], &mut ws.y_pred[..], &mut ws.f_new[..]);
+        let h = self
+            .book
+            .starting_step(system, (1, &ws.yp), t_end, scratch)?;
         self.control.h_next = Some(h);
         Ok(h)
     }

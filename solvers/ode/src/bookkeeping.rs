@@ -3,7 +3,7 @@
 
 use crate::{
     Branch, OdeError, OdeSystem, Options, Statistics, Step, StopTimes, begin_step, check_buffer,
-    check_initial_condition, check_limit, check_ready, eval_rhs, interpolation_end,
+    check_initial_condition, check_limit, check_ready, eval_rhs, interpolation_end, step_size,
 };
 
 /// What an integrator reports through [`IntegratorCore`](crate::IntegratorCore)'s provided
@@ -104,6 +104,40 @@ impl Bookkeeping {
         self.stats.rhs_evaluations += 1;
         eval_rhs(system, Branch::Right, self.t, &self.y, f)
             .map_err(|source| OdeError::RhsFailed { t: self.t, source })
+    }
+
+    /// The starting step \[s\] from the current point towards `t_end` \[s\]
+    /// ([`step_size::initial_step`] for a local error estimate of order
+    /// `order`, or [`Options::initial_step`]), its right-hand side
+    /// evaluations counted. `f` is `f(t, y)` at the current point; the
+    /// error weights and two scratch vectors, each of the state's length,
+    /// are workspace.
+    ///
+    /// # Errors
+    /// [`OdeError::RhsFailed`] naming the current time when the trial
+    /// point's right-hand side fails.
+    pub fn starting_step<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &S,
+        (order, f): (u32, &[f64]),
+        t_end: f64,
+        (weights, scratch_y, scratch_f): (&mut [f64], &mut [f64], &mut [f64]),
+    ) -> Result<f64, OdeError> {
+        let (h, evaluations) = step_size::initial_step(
+            system,
+            &self.options,
+            order,
+            self.t,
+            &self.y,
+            f,
+            t_end,
+            weights,
+            scratch_y,
+            scratch_f,
+        )
+        .map_err(|source| OdeError::RhsFailed { t: self.t, source })?;
+        self.stats.rhs_evaluations += evaluations;
+        Ok(h)
     }
 
     /// The checks every [`Integrator::step`](crate::Integrator::step) and

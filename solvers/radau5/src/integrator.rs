@@ -9,7 +9,6 @@
 use railwear_ode::{
     Bookkeeping, Branch, Integrator, IntegratorCore, Landing, OdeError, OdeSystem, Options,
     PlannedStep, ROUND_OFF_ULPS, RhsError, Step, check_buffer, eval_rhs, is_sliver, plan_step,
-    step_size,
 };
 
 use railwear_linalg::{IterationMatrices, JacobianPoint, LinearSolver};
@@ -429,21 +428,10 @@ impl Radau5 {
         let Some(ws) = self.ws.as_mut() else {
             return Err(OdeError::NotInitialised);
         };
-        let book = &mut self.book;
-        let (h, evaluations) = step_size::initial_step(
-            system,
-            &book.options,
-            3,
-            book.t,
-            &book.y,
-            &ws.f0,
-            t_end,
-            &mut ws.weights,
-            &mut ws.y_stage,
-            &mut ws.err_f,
-        )
-        .map_err(|source| OdeError::RhsFailed { t: book.t, source })?;
-        book.stats.rhs_evaluations += evaluations;
+        let scratch = (&mut ws.weights[..], &mut ws.y_stage[..], &mut ws.err_f[..]);
+        let h = self
+            .book
+            .starting_step(system, (3, &ws.f0), t_end, scratch)?;
         self.control.h_next = Some(h);
         Ok(h)
     }
