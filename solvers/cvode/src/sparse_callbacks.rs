@@ -245,11 +245,11 @@ impl JacobianMatrix for Band {
         let band = unsafe { std::slice::from_raw_parts_mut(data, n * ldim) };
         band.iter_mut().for_each(|v| *v = 0.0);
         for j in 0..n {
-            for k in p.col_starts()[j]..p.col_starts()[j + 1] {
-                let i = p.row_indices()[k];
+            let column = p.col_starts()[j]..p.col_starts()[j + 1];
+            for (&i, &v) in p.row_indices()[column.clone()].iter().zip(&values[column]) {
                 // Entry (i, j) is stored at column j, offset smu + i - j.
                 if i + mu >= j && i <= j + ml {
-                    band[j * ldim + smu + i - j] = values[k];
+                    band[j * ldim + smu + i - j] = v;
                 }
             }
         }

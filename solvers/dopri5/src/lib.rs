@@ -47,7 +47,7 @@
 //! # Failures of the right-hand side
 //! A right-hand side that returns an error or a non-finite value during a
 //! step rejects the step: `h` is divided by 4 (counted in
-//! [`Statistics::rejected_steps`]) and the step retried. Once `h` would fall
+//! [`Statistics::rejected_steps`](railwear_ode::Statistics::rejected_steps)) and the step retried. Once `h` would fall
 //! below `max(min_step, 16 ulp(t))` the integration fails with
 //! [`OdeError::RhsFailed`] naming the time reached. A step whose new state
 //! overflows counts as an infinite error estimate (rejected by error

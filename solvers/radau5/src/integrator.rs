@@ -717,12 +717,10 @@ impl Radau5 {
             k2[i] = (ak - k1[i]) / cf.c1m1;
             k3[i] = k2[i] - acont3;
         }
-        if !restart_follows {
-            if let Err(e) = book.evaluate_derivative(system, &mut ws.f0) {
-                // The step is taken; the derivative is retried before the next one.
-                control.restart_pending = true;
-                return Err(e);
-            }
+        if !restart_follows && let Err(e) = book.evaluate_derivative(system, &mut ws.f0) {
+            // The step is taken; the derivative is retried before the next one.
+            control.restart_pending = true;
+            return Err(e);
         }
         control.jac_current = false;
         if let Some(h_fixed) = book.options.fixed_step {

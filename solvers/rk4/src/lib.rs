@@ -15,7 +15,7 @@
 //! The global error is `O(h^4)`. The step is [`Options::fixed_step`]
 //! (required); a step is shortened only to land exactly on the `t_limit` of
 //! [`Integrator::step`] or on a stop time (through
-//! [`StopTimes::segment_end`] and [`clamp_step`], so that no sliver of a
+//! [`StopTimes::segment_end`](railwear_ode::StopTimes::segment_end) and [`clamp_step`], so that no sliver of a
 //! step is left), and the time is then set to the target bitwise.
 //!
 //! # Work per step
@@ -30,7 +30,7 @@
 //! (`k4` and the end derivative) use the left branch
 //! ([`Branch::Left`], [`OdeSystem::rhs_left`]); the method then restarts:
 //! `k1` of the next step is evaluated afresh on the right branch
-//! ([`Statistics::restarts`] counts it).
+//! ([`Statistics::restarts`](railwear_ode::Statistics::restarts) counts it).
 //!
 //! # Failures
 //! RK4 has no error control to fall back on, so a right-hand side that fails
