@@ -460,6 +460,58 @@ impl Dopri5 {
     }
 }
 
+impl IntegratorCore for Dopri5 {
+    /// The 4th-order continuous extension over the last step. At the ends
+    /// of the step it returns the stored states bitwise.
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
+    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        if self.last.interpolation_end(&self.book, t, y)? {
+            return Ok(());
+        }
+        let n = self.book.y.len();
+        let t_lo = self.last.t_prev;
+        let h = self.h_last;
+        let s = (t - t_lo) / h;
+        let s1 = 1.0 - s;
+        let k7 = self.last.end_slope();
+        let (y0, y1, k1, k3, k4, k5, k6, k7) = (
+            &self.last.y_prev[..n],
+            &self.book.y[..n],
+            &self.last.f_prev[..n],
+            &self.dense_k3[..n],
+            &self.dense_k4[..n],
+            &self.dense_k5[..n],
+            &self.dense_k6[..n],
+            &k7[..n],
+        );
+        let (d1, d3, d4, d5, d6, d7) = (h * D1, h * D3, h * D4, h * D5, h * D6, h * D7);
+        for (i, o) in y.iter_mut().enumerate() {
+            let dy = y1[i] - y0[i];
+            let r3 = h * k1[i] - dy;
+            let r4 = dy - h * k7[i] - r3;
+            let r5 = d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] + d7 * k7[i];
+            *o = y0[i] + s * (dy + s1 * (r3 + s * (r4 + s1 * r5)));
+        }
+        Ok(())
+    }
+
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
+    }
+
+    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
+    /// strictly increasing; those at or before the current time are ignored.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.book.set_stop_times(times)
+    }
+}
+
 impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
     fn init(&mut self, system: &S, t0: f64, y0: &[f64]) -> Result<(), OdeError> {
         self.book.begin_init(system, t0, y0)?;
@@ -598,58 +650,6 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {
         self.book.check_ready(system)?;
         self.restart_now(system)
-    }
-}
-
-impl IntegratorCore for Dopri5 {
-    /// The 4th-order continuous extension over the last step. At the ends
-    /// of the step it returns the stored states bitwise.
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`] if `y` does
-    /// not have the system's dimension, [`OdeError::InterpolationOutOfRange`].
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        if self.last.interpolation_end(&self.book, t, y)? {
-            return Ok(());
-        }
-        let n = self.book.y.len();
-        let t_lo = self.last.t_prev;
-        let h = self.h_last;
-        let s = (t - t_lo) / h;
-        let s1 = 1.0 - s;
-        let k7 = self.last.end_slope();
-        let (y0, y1, k1, k3, k4, k5, k6, k7) = (
-            &self.last.y_prev[..n],
-            &self.book.y[..n],
-            &self.last.f_prev[..n],
-            &self.dense_k3[..n],
-            &self.dense_k4[..n],
-            &self.dense_k5[..n],
-            &self.dense_k6[..n],
-            &k7[..n],
-        );
-        let (d1, d3, d4, d5, d6, d7) = (h * D1, h * D3, h * D4, h * D5, h * D6, h * D7);
-        for (i, o) in y.iter_mut().enumerate() {
-            let dy = y1[i] - y0[i];
-            let r3 = h * k1[i] - dy;
-            let r4 = dy - h * k7[i] - r3;
-            let r5 = d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] + d7 * k7[i];
-            *o = y0[i] + s * (dy + s1 * (r3 + s * (r4 + s1 * r5)));
-        }
-        Ok(())
-    }
-
-    fn bookkeeping(&self) -> &Bookkeeping {
-        &self.book
-    }
-
-    /// Replaces the stop times ([`IntegratorCore::set_stop_times`]): finite,
-    /// strictly increasing; those at or before the current time are ignored.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.book.set_stop_times(times)
     }
 }
 

@@ -348,6 +348,46 @@ impl Default for Radau5 {
     }
 }
 
+impl IntegratorCore for Radau5 {
+    /// Evaluates the collocation polynomial of the last step at `t`.
+    ///
+    /// # Errors
+    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`],
+    /// [`OdeError::InterpolationOutOfRange`].
+    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
+        let Some(ws) = &self.ws else {
+            return Err(OdeError::NotInitialised);
+        };
+        check_buffer(self.book.initialised, ws.n, y.len())?;
+        let (t_lo, t_hi) = (ws.t_prev, self.book.t);
+        if !(t >= t_lo && t <= t_hi) {
+            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
+        }
+        let y_hi = &self.book.y;
+        if t == t_hi || ws.h_prev == 0.0 {
+            y.copy_from_slice(y_hi);
+            return Ok(());
+        }
+        let s = (t - t_hi) / ws.h_prev;
+        let (c1m1, c2m1) = (self.coeff.c1m1, self.coeff.c2m1);
+        let [k1, k2, k3] = &ws.cont;
+        for i in 0..ws.n {
+            y[i] = y_hi[i] + s * (k1[i] + (s - c2m1) * (k2[i] + (s - c1m1) * k3[i]));
+        }
+        Ok(())
+    }
+    fn bookkeeping(&self) -> &Bookkeeping {
+        &self.book
+    }
+    /// Replaces the stop times.
+    ///
+    /// # Errors
+    /// [`OdeError::StopTimesNotIncreasing`].
+    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
+        self.book.set_stop_times(times)
+    }
+}
+
 impl Radau5 {
     /// The integrator configured by `options` (checked in
     /// [`Integrator::init`]), with the default [`Tuning`]. With
@@ -899,46 +939,6 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
         self.book.check_ready(system)?;
         self.book.stats.restarts += 1;
         self.restart_now(system)
-    }
-}
-
-impl IntegratorCore for Radau5 {
-    /// Evaluates the collocation polynomial of the last step at `t`.
-    ///
-    /// # Errors
-    /// [`OdeError::NotInitialised`], [`OdeError::BufferLength`],
-    /// [`OdeError::InterpolationOutOfRange`].
-    fn interpolate(&self, t: f64, y: &mut [f64]) -> Result<(), OdeError> {
-        let Some(ws) = &self.ws else {
-            return Err(OdeError::NotInitialised);
-        };
-        check_buffer(self.book.initialised, ws.n, y.len())?;
-        let (t_lo, t_hi) = (ws.t_prev, self.book.t);
-        if !(t >= t_lo && t <= t_hi) {
-            return Err(OdeError::InterpolationOutOfRange { t, t_lo, t_hi });
-        }
-        let y_hi = &self.book.y;
-        if t == t_hi || ws.h_prev == 0.0 {
-            y.copy_from_slice(y_hi);
-            return Ok(());
-        }
-        let s = (t - t_hi) / ws.h_prev;
-        let (c1m1, c2m1) = (self.coeff.c1m1, self.coeff.c2m1);
-        let [k1, k2, k3] = &ws.cont;
-        for i in 0..ws.n {
-            y[i] = y_hi[i] + s * (k1[i] + (s - c2m1) * (k2[i] + (s - c1m1) * k3[i]));
-        }
-        Ok(())
-    }
-    fn bookkeeping(&self) -> &Bookkeeping {
-        &self.book
-    }
-    /// Replaces the stop times.
-    ///
-    /// # Errors
-    /// [`OdeError::StopTimesNotIncreasing`].
-    fn set_stop_times(&mut self, times: &[f64]) -> Result<(), OdeError> {
-        self.book.set_stop_times(times)
     }
 }
 
