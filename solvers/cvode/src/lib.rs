@@ -333,8 +333,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
                 )?);
             }
         }
-        self.book.initialised = true;
-        Ok(())
+        self.book.finish_init()
     }
 
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {

@@ -538,8 +538,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
         self.book.reset(t0, y0);
         self.last.reset(t0, y0);
         self.refresh_derivative(system)?;
-        self.book.initialised = true;
-        Ok(())
+        self.book.finish_init()
     }
 
     /// One accepted step (after as many rejected attempts as error control

@@ -466,8 +466,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
         ws.y_prev.copy_from_slice(y0);
         self.book.reset(t0, y0);
         restart_at(system, &mut self.book, ws, &mut self.control)?;
-        self.book.initialised = true;
-        Ok(())
+        self.book.finish_init()
     }
 
     fn step(&mut self, system: &S, t_limit: f64) -> Result<Step, OdeError> {

@@ -81,6 +81,18 @@ impl Bookkeeping {
         check_initial_condition(system, &self.options, t0, y0)
     }
 
+    /// The last step of every [`Integrator::init`](crate::Integrator::init),
+    /// once the method's own set-up has succeeded: the integrator is
+    /// initialised and ready to step. (Until then a failed `init` leaves it
+    /// uninitialised, as [`begin_init`](Self::begin_init) marked it.)
+    ///
+    /// # Errors
+    /// None; the `Result` is `init`'s.
+    pub fn finish_init(&mut self) -> Result<(), OdeError> {
+        self.initialised = true;
+        Ok(())
+    }
+
     /// Moves to the initial condition `y(t0) = y0` (time in \[s\]) and resets
     /// the statistics; the stop times are kept.
     pub fn reset(&mut self, t0: f64, y0: &[f64]) {

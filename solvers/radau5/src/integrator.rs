@@ -809,8 +809,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
         self.book.reset(t0, y0);
         self.control = Control::FRESH;
         self.restart_now(system)?;
-        self.book.initialised = true;
-        Ok(())
+        self.book.finish_init()
     }
     /// Takes one step; see [`Integrator::step`].
     ///

@@ -193,8 +193,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
         self.last.reset(t0, y0);
         self.last.refresh(system, &mut self.book)?;
         self.last.f_prev.copy_from_slice(&self.last.f);
-        self.book.initialised = true;
-        Ok(())
+        self.book.finish_init()
     }
 
     /// One RK4 step of [`Options::fixed_step`], shortened to land on
