@@ -378,11 +378,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Cvode {
             self.book.stats.restarts += 1;
         }
         self.last_step = (t, self.book.t);
-        Ok(Step {
-            t_start: t,
-            t_end: self.book.t,
-            landing,
-        })
+        Ok(Step::new(t, self.book.t, landing))
     }
 
     fn restart(&mut self, system: &S) -> Result<(), OdeError> {

@@ -603,11 +603,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Dopri5 {
                         // restart on the right branch.
                         self.restart_now(system)?;
                     }
-                    return Ok(Step {
-                        t_start: t,
-                        t_end: t_new,
-                        landing,
-                    });
+                    return Ok(Step::new(t, t_new, landing));
                 }
                 Ok(err) => {
                     // Error test failed.

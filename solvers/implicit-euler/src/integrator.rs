@@ -505,11 +505,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for ImplicitEuler {
                         self.book.stats.restarts += 1;
                         self.restart_now(system)?;
                     }
-                    return Ok(Step {
-                        t_start: t,
-                        t_end: t_new,
-                        landing,
-                    });
+                    return Ok(Step::new(t, t_new, landing));
                 }
                 Ok(err) => {
                     // Error test failed: shrink, never grow, and retry.
@@ -633,11 +629,7 @@ impl ImplicitEuler {
         } else {
             Landing::Limit
         };
-        Ok(Step {
-            t_start: t,
-            t_end: t_seg,
-            landing,
-        })
+        Ok(Step::new(t, t_seg, landing))
     }
 
     /// [`restart_at`] on this integrator's workspace.

@@ -37,6 +37,18 @@ pub struct Step {
     pub landing: Landing,
 }
 
+impl Step {
+    /// The step from `t_start` to `t_end` \[s\] that ended as `landing`.
+    #[must_use]
+    pub fn new(t_start: f64, t_end: f64, landing: Landing) -> Self {
+        Self {
+            t_start,
+            t_end,
+            landing,
+        }
+    }
+}
+
 /// The part of an integration method that does not depend on the system
 /// type: its name and options, where it is (time, state, interpolation over
 /// the last step), the work it has done and the stop times it honours.
@@ -325,11 +337,7 @@ pub fn check_limit(t: f64, t_limit: f64) -> Result<Option<Step>, OdeError> {
         return Err(OdeError::EndBeforeStart { t, t_end: t_limit });
     }
     if t_limit == t {
-        return Ok(Some(Step {
-            t_start: t,
-            t_end: t,
-            landing: Landing::Limit,
-        }));
+        return Ok(Some(Step::new(t, t, Landing::Limit)));
     }
     Ok(None)
 }

@@ -835,11 +835,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
             } else {
                 Landing::Limit
             };
-            return Ok(Step {
-                t_start: t,
-                t_end: t_seg,
-                landing,
-            });
+            return Ok(Step::new(t, t_seg, landing));
         }
         let fixed = self.book.options.fixed_step;
         loop {
@@ -867,11 +863,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Radau5 {
                             self.book.stats.restarts += 1;
                             self.restart_now(system)?;
                         }
-                        return Ok(Step {
-                            t_start: t,
-                            t_end: t_new,
-                            landing,
-                        });
+                        return Ok(Step::new(t, t_new, landing));
                     }
                     // Error test failed.
                     self.book.stats.rejected_steps += 1;

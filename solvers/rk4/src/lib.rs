@@ -242,11 +242,7 @@ impl<S: OdeSystem + ?Sized> Integrator<S> for Rk4 {
             // the right branch.
             self.restart_now(system)?;
         }
-        Ok(Step {
-            t_start: t,
-            t_end: t_new,
-            landing,
-        })
+        Ok(Step::new(t, t_new, landing))
     }
 
     /// Re-evaluates `f` at the current state on the right branch, so that
