@@ -21,7 +21,7 @@
 //! `delta = w_c - w_P + h(xi) - z_w` (TRACK.md 1.4). The wheelset's
 //! vertical modes see `N - P`, the torsional modes the dynamic creep force,
 //! exactly as in the lumped [`Plant`](crate::Plant) (the same
-//! [`Contact`], [`CreepLaw`] and [`Mode`] code).
+//! [`Contact`](crate::Contact), [`CreepLaw`](crate::CreepLaw) and [`Mode`](crate::Mode) code, through one `RollingWheelset`).
 //!
 //! # Mass matrix (the choice that keeps the Jacobian sparse)
 //! An explicit ODE `y' = F(y)` with the consistent mass needs `M^-1`, and
