@@ -10,7 +10,7 @@
 //! states, inputs and outputs.
 //!
 //! ```
-//! use railwear_model::{Plant, presets};
+//! use railwear_model::{NamedSignals, Plant, presets};
 //!
 //! let plant = Plant::new(&presets::paper()).unwrap();
 //! assert_eq!(plant.state_names(), ["z_w", "dz_w", "z_t", "dz_t", "phi", "dphi"]);
