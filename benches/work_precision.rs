@@ -51,18 +51,21 @@ fn decades(a: f64, b: f64, per_decade: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Relative tolerances `10^a` down to `10^b`, one per decade (`quick`) or
+/// two.
+fn rtol_settings(a: f64, b: f64, quick: bool) -> Vec<Setting> {
+    decades(a, b, if quick { 1 } else { 2 })
+        .into_iter()
+        .map(Setting::Rtol)
+        .collect()
+}
+
 /// The grids: tolerances 1e-3 to 1e-11 for the adaptive methods (CVODE
 /// to 1e-13, diffsol to 1e-10), RK4 at the output interval divided by 1 to 24 (steps that
 /// land on every output, which RK4 does), implicit Euler at fixed steps
 /// 1e-5 to 1e-7 s and adaptive at 1e-3 to 1e-9.
 fn sweeps(dt_out: f64, quick: bool) -> Vec<Sweep> {
-    let per = if quick { 1 } else { 2 };
-    let rtols = |a, b| {
-        decades(a, b, per)
-            .into_iter()
-            .map(Setting::Rtol)
-            .collect::<Vec<_>>()
-    };
+    let rtols = |a, b| rtol_settings(a, b, quick);
     let rk4_divisors: &[u32] = if quick {
         &[1, 4, 16]
     } else {
@@ -300,13 +303,7 @@ fn flexible(quick: bool) {
     let dir = out_dir();
     std::fs::create_dir_all(&dir).expect("the output folder can be created");
     eprintln!("work_precision flexible: {}", machine());
-    let per = if quick { 1 } else { 2 };
-    let rtols = |a, b| {
-        decades(a, b, per)
-            .into_iter()
-            .map(Setting::Rtol)
-            .collect::<Vec<_>>()
-    };
+    let rtols = |a, b| rtol_settings(a, b, quick);
     let klu2 = Solver::Bdf(BdfSettings {
         linear_solver: LinearSolver::Klu,
         max_order: Some(2),
@@ -323,37 +320,23 @@ fn flexible(quick: bool) {
         }
         s
     };
-    let cases: Vec<(&str, bool, Solver, Vec<Setting>)> = vec![
-        (
-            "radau5, full FE",
-            false,
-            Solver::Own(Method::Radau5),
-            rtols(-4.0, -9.0),
-        ),
-        (
-            "cvode KLU orders<=2, full FE",
-            false,
-            klu2,
-            rtols(-3.0, -8.0),
-        ),
+    let (radau5, euler, dopri5) = (
+        Solver::Own(Method::Radau5),
+        Solver::Own(Method::ImplicitEuler),
+        Solver::Own(Method::Dopri5),
+    );
+    // (series, modal formulation, solver, rtol decades from loose to tight)
+    let cases: [(&str, bool, Solver, [f64; 2]); 5] = [
+        ("radau5, full FE", false, radau5, [-4.0, -9.0]),
+        ("cvode KLU orders<=2, full FE", false, klu2, [-3.0, -8.0]),
         (
             "implicit_euler (adaptive), full FE",
             false,
-            Solver::Own(Method::ImplicitEuler),
-            rtols(-3.0, -8.0),
+            euler,
+            [-3.0, -8.0],
         ),
-        (
-            "dopri5, modal 4 kHz",
-            true,
-            Solver::Own(Method::Dopri5),
-            rtols(-4.0, -10.0),
-        ),
-        (
-            "radau5, modal 4 kHz",
-            true,
-            Solver::Own(Method::Radau5),
-            rtols(-4.0, -10.0),
-        ),
+        ("dopri5, modal 4 kHz", true, dopri5, [-4.0, -10.0]),
+        ("radau5, modal 4 kHz", true, radau5, [-4.0, -10.0]),
     ];
     let references = [false, true].map(|modal| {
         let sc = base(modal);
@@ -382,12 +365,12 @@ fn flexible(quick: bool) {
     );
     let mut series_max = Vec::new();
     let mut series_mean = Vec::new();
-    for (colour, (label, modal, solver, grid)) in cases.into_iter().enumerate() {
+    for (colour, (label, modal, solver, [loose, tight])) in cases.into_iter().enumerate() {
         let sc = base(modal);
         let reference = &references[usize::from(modal)];
         let mut pts_max = Vec::new();
         let mut pts_mean = Vec::new();
-        for setting in grid {
+        for setting in rtols(loose, tight) {
             match run_median(&sc, solver, setting, 1) {
                 Ok(o) => {
                     let (emax, emean) = reference.errors(&o);

@@ -375,14 +375,6 @@ fn measure_ratios() {
         }
     }
     for (key, mut list) in ratios {
-        list.sort_by(f64::total_cmp);
-        let q = |f: f64| list[((list.len() - 1) as f64 * f) as usize];
-        eprintln!(
-            "{key}: median {:.3e}, 90 % {:.3e}, 99 % {:.3e}, max {:.6}",
-            q(0.5),
-            q(0.9),
-            q(0.99),
-            q(1.0)
-        );
+        common::print_quantiles(&key.to_string(), &mut list);
     }
 }

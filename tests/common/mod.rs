@@ -412,3 +412,21 @@ pub fn measurement_runner() -> (usize, TestRunner) {
     let runner = TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha));
     (cases, runner)
 }
+
+/// Prints the median, 90 %, 99 % quantiles and the maximum of `list`
+/// (sorted in place) after `label`: what a property test saw, for the
+/// record beside its bound.
+pub fn print_quantiles(label: &str, list: &mut [f64]) {
+    if list.is_empty() {
+        return;
+    }
+    list.sort_by(f64::total_cmp);
+    let q = |f: f64| list[((list.len() - 1) as f64 * f) as usize];
+    eprintln!(
+        "{label}: median {:.3e}, 90 % {:.3e}, 99 % {:.3e}, max {:.9}",
+        q(0.5),
+        q(0.9),
+        q(0.99),
+        q(1.0)
+    );
+}
