@@ -129,41 +129,94 @@ impl ContactFilter {
     }
 
     /// Filters `signal`, sampled at spacing `dx` \[m\], with the exact
-    /// transfer function: the signal is reflected evenly about its ends
-    /// (length `2 n`, so that the periodic extension is continuous), taken
-    /// to the wavenumber domain, multiplied by [`transfer`](Self::transfer)
-    /// and brought back. The mean is kept exactly (the transfer is 1 at
-    /// `k = 0`), so the filter neither adds nor removes mass.
+    /// transfer function ([`PlannedFilter::apply`], planned for this one
+    /// signal; a loop that filters many signals of one length plans once).
     #[must_use]
     pub fn apply(&self, signal: &[f64], dx: f64) -> Vec<f64> {
-        let n = signal.len();
-        if n < 2 || self.kind == FilterKind::None {
-            return signal.to_vec();
-        }
-        let m = 2 * n;
-        let mut buffer: Vec<f64> = signal.iter().chain(signal.iter().rev()).copied().collect();
+        PlannedFilter::new(*self, signal.len(), dx).apply(signal)
+    }
+}
+
+/// A [`ContactFilter`] planned for signals of `n` samples at spacing `dx`
+/// \[m\]: the FFTs of the even extension (length `2 n`) planned and the
+/// transfer function at each of its bins evaluated once (a Hertzian bin
+/// costs a Bessel function, about a hundred sines and cosines).
+#[derive(Clone)]
+pub struct PlannedFilter {
+    filter: ContactFilter,
+    n: usize,
+    dx: f64,
+    forward: std::sync::Arc<dyn realfft::RealToComplex<f64>>,
+    inverse: std::sync::Arc<dyn realfft::ComplexToReal<f64>>,
+    transfer: Vec<f64>,
+}
+
+impl std::fmt::Debug for PlannedFilter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PlannedFilter")
+            .field("filter", &self.filter)
+            .field("n", &self.n)
+            .finish_non_exhaustive()
+    }
+}
+
+impl PlannedFilter {
+    /// `filter` planned for `n` samples at spacing `dx` \[m\].
+    #[must_use]
+    pub fn new(filter: ContactFilter, n: usize, dx: f64) -> Self {
+        let m = (2 * n).max(2);
         let mut planner = RealFftPlanner::<f64>::new();
         let forward = planner.plan_fft_forward(m);
         let inverse = planner.plan_fft_inverse(m);
-        let mut spectrum = forward.make_output_vec();
-        if forward.process(&mut buffer, &mut spectrum).is_err() {
+        let length = m as f64 * dx;
+        let transfer = (0..=m / 2)
+            .map(|j| filter.transfer(2.0 * PI * j as f64 / length))
+            .collect();
+        Self {
+            filter,
+            n,
+            dx,
+            forward,
+            inverse,
+            transfer,
+        }
+    }
+
+    /// Filters `signal` (of the planned length) with the exact transfer
+    /// function: the signal is reflected evenly about its ends (length
+    /// `2 n`, so that the periodic extension is continuous), taken to the
+    /// wavenumber domain, multiplied by [`ContactFilter::transfer`] and
+    /// brought back. The mean is kept exactly (the transfer is 1 at `k =
+    /// 0`), so the filter neither adds nor removes mass. A signal of
+    /// another length is planned anew.
+    #[must_use]
+    pub fn apply(&self, signal: &[f64]) -> Vec<f64> {
+        let n = signal.len();
+        if n < 2 || self.filter.kind == FilterKind::None {
+            return signal.to_vec();
+        }
+        if n != self.n {
+            return ContactFilter::apply(&self.filter, signal, self.dx);
+        }
+        let m = 2 * n;
+        let mut buffer: Vec<f64> = signal.iter().chain(signal.iter().rev()).copied().collect();
+        let mut spectrum = self.forward.make_output_vec();
+        if self.forward.process(&mut buffer, &mut spectrum).is_err() {
             return signal.to_vec();
         }
         // The even extension about the half-sample point has a half-sample
         // shift; its transform is real up to that phase, and the transfer
         // function is real, so multiplying bin by bin is exact.
-        let length = m as f64 * dx;
-        for (j, c) in spectrum.iter_mut().enumerate() {
-            let k = 2.0 * PI * j as f64 / length;
-            *c *= self.transfer(k);
+        for (c, t) in spectrum.iter_mut().zip(&self.transfer) {
+            *c *= *t;
         }
         // The Nyquist bin (and the DC bin) must stay real for the inverse.
         if let Some(last) = spectrum.last_mut() {
             *last = Complex::new(last.re, 0.0);
         }
         spectrum[0] = Complex::new(spectrum[0].re, 0.0);
-        let mut out = inverse.make_output_vec();
-        if inverse.process(&mut spectrum, &mut out).is_err() {
+        let mut out = self.inverse.make_output_vec();
+        if self.inverse.process(&mut spectrum, &mut out).is_err() {
             return signal.to_vec();
         }
         let scale = 1.0 / m as f64;
@@ -177,7 +230,30 @@ impl ContactFilter {
 
 #[cfg(test)]
 mod tests {
-    use super::{ContactFilter, FilterKind};
+    use super::{ContactFilter, FilterKind, PlannedFilter};
+
+    /// A filter planned once serves every signal of its length with the
+    /// one-off filter's bits (the loop plans each traffic entry's filter
+    /// once per study), and plans anew for a signal of another length.
+    #[test]
+    fn a_planned_filter_keeps_the_one_off_filters_bits() {
+        let f = filter(FilterKind::Hertzian);
+        let dx = 1e-3;
+        let planned = PlannedFilter::new(f, 500, dx);
+        for (n, lambda) in [(500, 0.031), (500, 0.05), (333, 0.02)] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| (2.0 * std::f64::consts::PI * i as f64 * dx / lambda).sin())
+                .collect();
+            let once = f.apply(&x, dx);
+            let reused = planned.apply(&x);
+            assert_eq!(once.len(), n);
+            assert!(
+                once.iter()
+                    .zip(&reused)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
+        }
+    }
 
     fn filter(kind: FilterKind) -> ContactFilter {
         ContactFilter {

@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use crate::bands::{LevelSpectrum, third_octave_bands};
 use crate::error::GrowthError;
+use crate::filter::PlannedFilter;
 use crate::runner::{Passage, PassageRecord, PassageRunner, ProfileGrid};
 use crate::spec::GrowthSpec;
 
@@ -62,6 +63,8 @@ pub struct GrowthLoop<'r, R: PassageRunner + ?Sized> {
     spec: GrowthSpec,
     runner: &'r R,
     spectrum: LevelSpectrum,
+    /// Each traffic entry's contact filter, planned for the section's grid.
+    filters: Vec<PlannedFilter>,
 }
 
 impl<'r, R: PassageRunner + ?Sized> GrowthLoop<'r, R> {
@@ -76,10 +79,16 @@ impl<'r, R: PassageRunner + ?Sized> GrowthLoop<'r, R> {
             spec.spacing,
             third_octave_bands(spec.bands[0], spec.bands[1]),
         );
+        let filters = spec
+            .traffic
+            .iter()
+            .map(|t| PlannedFilter::new(spec.filter.for_load(t.load), spec.samples(), spec.spacing))
+            .collect();
         Ok(Self {
             spec: spec.clone(),
             runner,
             spectrum,
+            filters,
         })
     }
 
@@ -105,12 +114,12 @@ impl<'r, R: PassageRunner + ?Sized> GrowthLoop<'r, R> {
         let s = &self.spec;
         s.traffic
             .par_iter()
-            .map(|t| {
-                let filter = s.filter.for_load(t.load);
+            .zip(&self.filters)
+            .map(|(t, filter)| {
                 let seen = ProfileGrid {
                     start: s.section[0],
                     spacing: s.spacing,
-                    values: filter.apply(profile, s.spacing),
+                    values: filter.apply(profile),
                 };
                 self.runner.run(&Passage {
                     profile: &seen,
@@ -133,11 +142,11 @@ impl<'r, R: PassageRunner + ?Sized> GrowthLoop<'r, R> {
         let per_w = s.wear.depth_per_wear_number();
         let mut depth = vec![0.0; n];
         let mut mass = 0.0;
-        for ((t, r), share) in s.traffic.iter().zip(records).zip(&shares) {
+        for ((filter, r), share) in self.filters.iter().zip(records).zip(&shares) {
             let w = r.wear_number();
             mass += share * s.wear.coefficient * w.iter().sum::<f64>() * s.spacing;
             let raw: Vec<f64> = w.iter().map(|w| w * per_w).collect();
-            let filtered = s.filter.for_load(t.load).apply(&raw, s.spacing);
+            let filtered = filter.apply(&raw);
             for (d, f) in depth.iter_mut().zip(&filtered) {
                 *d += share * f;
             }

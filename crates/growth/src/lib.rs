@@ -55,7 +55,7 @@ mod study_run;
 pub use bands::{Band, FLOOR_LEVEL, LevelSpectrum, REFERENCE_ROUGHNESS, level, third_octave_bands};
 pub use bessel::bessel_j1;
 pub use error::GrowthError;
-pub use filter::{ContactFilter, FilterKind, FilterSpec};
+pub use filter::{ContactFilter, FilterKind, FilterSpec, PlannedFilter};
 pub use flexible_runner::{
     END_MARGIN_BAYS as FLEXIBLE_END_MARGIN_BAYS, FlexibleRunner, StudyRunner, section_sleepers,
 };
