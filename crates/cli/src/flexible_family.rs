@@ -253,7 +253,7 @@ pub fn study_into(
     .map_err(Failure::run)?;
     let v = e4_scenario.model.speed;
     let d = f2_continuous.sleeper_wavelength;
-    let torsion_hz = v / f2_continuous.torsion_wavelength;
+    let torsion_hz = torsion_frequency(e4_scenario);
     let mechanisms = mechanisms(e4_scenario, torsion_hz, peak_hz, v / d);
     let claims = evaluate_flexible(&FlexibleClaimRuns {
         discrete: e4,
@@ -316,6 +316,17 @@ fn mechanisms(
     m
 }
 
+/// The frequency of the wheelset's first torsional mode of `s` \[Hz\]
+/// (NaN without one).
+fn torsion_frequency(s: &Scenario) -> f64 {
+    s.model
+        .wheelset
+        .torsional
+        .first()
+        .and_then(|m| railwear_model::Mode::new(m, "wheelset.torsional[0]").ok())
+        .map_or(f64::NAN, |m| m.frequency())
+}
+
 fn load(name: &str) -> Result<Scenario, Failure> {
     railwear_paper::catalogue::builtin(name)
         .ok_or_else(|| Failure::run(anyhow!("the built-in scenario {name} is missing")))
@@ -336,13 +347,7 @@ fn speed_result(
         .flexible
         .as_ref()
         .map_or(f64::NAN, |f| f.sleeper_spacing);
-    let torsion_hz = s
-        .model
-        .wheelset
-        .torsional
-        .first()
-        .and_then(|m| railwear_model::Mode::new(m, "wheelset.torsional[0]").ok())
-        .map_or(f64::NAN, |m| m.frequency());
+    let torsion_hz = torsion_frequency(s);
     let sp = Spectrum::of(&out.window.abrasion, spacing, 8);
     let wavelength: Vec<f64> = sp.wavenumber.iter().map(|q| 1.0 / q).collect();
     let mut csv = String::from("wavelength_m,amplitude_w_N\n");

@@ -59,18 +59,15 @@ fn array<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_vec(py, v)
 }
 
-/// The flexible track's equilibrium is solved with the wheel at its start:
-/// a run from it starts at `t0 = 0`.
-fn check_start(py: Python<'_>, plant: &ScenarioPlant, t0: f64) -> PyResult<()> {
-    if matches!(plant, ScenarioPlant::Flexible(_)) && t0 != 0.0 {
-        return Err(errors::input(
-            py,
-            format!(
-                "t0 = {t0:?}: on the flexible track the static equilibrium is solved with the wheel at its start, t0 = 0 (give a state y0 to start elsewhere)"
-            ),
-        ));
+/// An error of the plant's static equilibrium as Python sees it: a start
+/// time the plant cannot start at (`ModelError::OutOfRange` on `t0`, the
+/// flexible track's only start is 0) is the caller's input; anything else
+/// (Newton not converging) the run's.
+fn equilibrium_error(py: Python<'_>, e: railwear_model::ModelError) -> PyErr {
+    match &e {
+        railwear_model::ModelError::OutOfRange { key, .. } if key == "t0" => errors::input(py, e),
+        _ => errors::run(py, e),
     }
-    Ok(())
 }
 
 /// A state vector from Python, checked against the plant's dimension.
@@ -180,8 +177,10 @@ impl PyPlant {
     /// On the flexible track only at `t = 0` (the wheel at its start).
     #[pyo3(signature = (t = 0.0))]
     fn equilibrium<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        check_start(py, &self.plant, t)?;
-        let y = self.plant.equilibrium(t).map_err(|e| errors::run(py, e))?;
+        let y = self
+            .plant
+            .equilibrium(t)
+            .map_err(|e| equilibrium_error(py, e))?;
         Ok(array(py, y))
     }
 
@@ -374,16 +373,15 @@ impl Run {
                 format!("t0 = {t0:?} is out of range: expected a finite time [s]"),
             ));
         }
-        if y0.is_none() {
-            check_start(py, &plant, t0)?;
-        }
         let options = spec.options(&plant.state_scales());
         options
             .validate(plant.dim())
             .map_err(|e| errors::input(py, format!("integrator settings: {e}")))?;
         let y0 = match y0 {
             Some(y) => state_vector(py, &plant, &y)?,
-            None => plant.equilibrium(t0).map_err(|e| errors::run(py, e))?,
+            None => plant
+                .equilibrium(t0)
+                .map_err(|e| equilibrium_error(py, e))?,
         };
         let mut stepper = Stepper::build(spec.method, options);
         let i = stepper.get_mut();
