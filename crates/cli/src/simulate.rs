@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
-use railwear_sim::output::{CsvWriter, NpyWriter, TimeseriesFormat};
+use railwear_sim::output::{CsvWriter, NpyWriter, TimeseriesFormat, write_behind};
 use railwear_sim::{Scenario, ScenarioPlant, SimError, Summary, run_built};
 
 use crate::SimulateArgs;
@@ -143,21 +143,27 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     ));
     let duration = scenario.run.duration;
     let mut last_tick = 0u64;
-    let mut observer = |t: f64, outputs: &[f64]| -> Result<(), SimError> {
-        match &mut series {
-            Series::Csv(w) => w.row(t, outputs),
-            Series::Npy(w) => w.row(t, outputs),
-        }
-        .map_err(io_error)?;
-        let tick = ((t / duration).clamp(0.0, 1.0) * PROGRESS_TICKS as f64) as u64;
-        if tick != last_tick {
-            last_tick = tick;
-            bar.set_position(tick);
-        }
-        Ok(())
+    // The samples are formatted and written on a second thread while the
+    // run computes the next ones (the same rows in the same order).
+    let write_row = |t: f64, outputs: &[f64]| match &mut series {
+        Series::Csv(w) => w.row(t, outputs),
+        Series::Npy(w) => w.row(t, outputs),
     };
-    let output = run_built(&scenario.name, &plant, &scenario.run, Some(&mut observer));
+    let (output, written) = write_behind(names.len(), write_row, |sink| {
+        let mut observer = |t: f64, outputs: &[f64]| -> Result<(), SimError> {
+            sink.push(t, outputs).map_err(io_error)?;
+            let tick = ((t / duration).clamp(0.0, 1.0) * PROGRESS_TICKS as f64) as u64;
+            if tick != last_tick {
+                last_tick = tick;
+                bar.set_position(tick);
+            }
+            Ok(())
+        };
+        run_built(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+    });
     bar.finish_and_clear();
+    // A writer's failure (disk full) is the cause of the run's stop.
+    written.map_err(|e| Failure::run(io_error(e)))?;
     let output = output.map_err(Failure::run)?;
     if let Series::Npy(w) = series {
         w.finish().map_err(|e| Failure::run(io_error(e)))?;

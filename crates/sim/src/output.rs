@@ -13,8 +13,11 @@
 //!   the values are the bits the run computed.
 //!
 //! Both stream: memory does not grow with the number of samples.
+//! [`write_behind`] runs either on a second thread, so that formatting the
+//! samples overlaps computing them.
 
 use std::io::{self, Seek, SeekFrom, Write};
+use std::sync::mpsc;
 
 /// The time series formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -322,6 +325,108 @@ impl NpyTable {
     }
 }
 
+/// Rows a [`RowSink`] collects before it hands them to the writer thread
+/// (512 rows of 28 values: 112 kB, a few hundred microseconds of
+/// formatting).
+pub const BATCH_ROWS: usize = 512;
+
+/// Batches in flight between the producer and the writer thread: the
+/// memory held is at most `(BATCHES_IN_FLIGHT + 2)` batches.
+const BATCHES_IN_FLIGHT: usize = 4;
+
+/// The producer's end of [`write_behind`]: collects rows (time `t` \[s\]
+/// and one value per column) into batches for the writer thread.
+#[derive(Debug)]
+pub struct RowSink {
+    width: usize,
+    batch: Vec<f64>,
+    to_writer: mpsc::SyncSender<Vec<f64>>,
+    spare: mpsc::Receiver<Vec<f64>>,
+}
+
+impl RowSink {
+    /// Adds one row: time `t` \[s\] and `values` (one per column).
+    ///
+    /// # Errors
+    /// `InvalidInput` when `values` does not have one value per column;
+    /// `BrokenPipe` when the writer thread has stopped (its own error is
+    /// what [`write_behind`] returns as the write's result).
+    pub fn push(&mut self, t: f64, values: &[f64]) -> io::Result<()> {
+        if values.len() + 1 != self.width {
+            return Err(wrong_width(values.len(), self.width - 1));
+        }
+        self.batch.push(t);
+        self.batch.extend_from_slice(values);
+        if self.batch.len() >= self.width * BATCH_ROWS {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+
+    /// Sends the rows collected so far to the writer thread.
+    fn hand_over(&mut self) -> io::Result<()> {
+        let next = self
+            .spare
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(self.width * BATCH_ROWS));
+        let full = std::mem::replace(&mut self.batch, next);
+        self.to_writer
+            .send(full)
+            .map_err(|_| io::Error::new(io::ErrorKind::BrokenPipe, "the writer thread stopped"))
+    }
+}
+
+/// Runs `produce` on this thread with a [`RowSink`] for rows of `columns`
+/// values after the time, and writes every row with `write_row` on a
+/// second thread, in the order pushed: the same calls of `write_row` as
+/// pushing straight into it, overlapped with the producing.
+///
+/// Returns what `produce` returned and the writer's result (the first
+/// error of `write_row`, after which the sink refuses rows, so that
+/// `produce` stops early). The rows of a `produce` that fails are still
+/// written up to where it stopped, as when writing in line.
+pub fn write_behind<T, E>(
+    columns: usize,
+    mut write_row: impl FnMut(f64, &[f64]) -> io::Result<()> + Send,
+    produce: impl FnOnce(&mut RowSink) -> Result<T, E>,
+) -> (Result<T, E>, io::Result<()>) {
+    let width = columns + 1;
+    std::thread::scope(|scope| {
+        let (to_writer, batches) = mpsc::sync_channel::<Vec<f64>>(BATCHES_IN_FLIGHT);
+        let (recycle, spare) = mpsc::channel::<Vec<f64>>();
+        let writer = scope.spawn(move || -> io::Result<()> {
+            for mut batch in batches {
+                for row in batch.chunks_exact(width) {
+                    write_row(row[0], &row[1..])?;
+                }
+                batch.clear();
+                // The producer may be gone: then the batch is not needed.
+                let _ = recycle.send(batch);
+            }
+            Ok(())
+        });
+        let mut sink = RowSink {
+            width,
+            batch: Vec::with_capacity(width * BATCH_ROWS),
+            to_writer,
+            spare,
+        };
+        let produced = produce(&mut sink);
+        let last = if sink.batch.is_empty() {
+            Ok(())
+        } else {
+            sink.hand_over()
+        };
+        // Closing the channel ends the writer's loop.
+        drop(sink);
+        let written = match writer.join() {
+            Ok(result) => result.and(last),
+            Err(_) => Err(io::Error::other("the writer thread panicked")),
+        };
+        (produced, written)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -435,5 +540,74 @@ mod tests {
             let e = NpyWriter::new(Cursor::new(Vec::new()), names).unwrap_err();
             assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
         }
+    }
+
+    /// Rows written behind (on the writer thread) are the same bytes as
+    /// written in line, over several batches and a partial last one.
+    #[test]
+    fn rows_written_behind_are_the_rows_written_in_line() {
+        let names = ["a", "b", "c"];
+        let rows: Vec<(f64, [f64; 3])> = (0..3 * BATCH_ROWS + 17)
+            .map(|k| {
+                let x = k as f64;
+                (x * 1e-3, [x.sin(), -x / 7.0, 1.0 / (x + 0.5)])
+            })
+            .collect();
+        let mut direct = CsvWriter::new(Vec::new(), &names).unwrap();
+        for (t, v) in &rows {
+            direct.row(*t, v).unwrap();
+        }
+        let mut behind = CsvWriter::new(Vec::new(), &names).unwrap();
+        let (produced, written) = write_behind(
+            3,
+            |t, v| behind.row(t, v),
+            |sink| {
+                for (t, v) in &rows {
+                    sink.push(*t, v)?;
+                }
+                Ok::<usize, io::Error>(rows.len())
+            },
+        );
+        assert_eq!(produced.unwrap(), rows.len());
+        written.unwrap();
+        assert_eq!(behind.into_inner(), direct.into_inner());
+    }
+
+    /// A writer that fails (a full disk) stops the producer at its next
+    /// hand-over and its own error is the write's result; a row of the
+    /// wrong width is refused at the push.
+    #[test]
+    fn a_failing_writer_stops_the_producer_with_its_error() {
+        let mut calls = 0usize;
+        let (produced, written) = write_behind(
+            2,
+            |_, _| {
+                calls += 1;
+                if calls > 10 {
+                    Err(io::Error::new(io::ErrorKind::StorageFull, "disk full"))
+                } else {
+                    Ok(())
+                }
+            },
+            |sink| {
+                assert_eq!(
+                    sink.push(0.0, &[1.0]).unwrap_err().kind(),
+                    io::ErrorKind::InvalidInput
+                );
+                let mut pushed = 0usize;
+                loop {
+                    sink.push(pushed as f64, &[1.0, 2.0])?;
+                    pushed += 1;
+                    if pushed > 100 * BATCH_ROWS {
+                        return Ok(pushed);
+                    }
+                }
+            },
+        );
+        let stopped: io::Error = produced.unwrap_err();
+        assert_eq!(stopped.kind(), io::ErrorKind::BrokenPipe);
+        assert_eq!(written.unwrap_err().kind(), io::ErrorKind::StorageFull);
+        // The writer stopped at its 11th row: nothing after it was written.
+        assert_eq!(calls, 11);
     }
 }

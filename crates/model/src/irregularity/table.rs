@@ -54,9 +54,13 @@
 //!
 //! Outside the range (or for NaN) [`HarmonicTable::eval`] falls back to the
 //! direct sum. The table is a pure function of the harmonics and the range,
-//! built serially: the same inputs give bit-identical tables and values.
+//! built in anchor groups that do not depend on one another (in parallel on
+//! rayon's threads for large tables): the same inputs give bit-identical
+//! tables and values in any thread count.
 
 use std::fmt;
+
+use rayon::prelude::*;
 
 use super::Harmonics;
 use crate::error::ModelError;
@@ -80,6 +84,10 @@ pub const DESIGN_TOLERANCE: f64 = 1e-13;
 
 /// Intervals between direct re-anchorings of the phase recurrence.
 pub const ANCHOR_PERIOD: usize = 32;
+
+/// Intervals times harmonics above which a table is built on rayon's
+/// threads (below it, spawning costs more than it saves).
+const PARALLEL_WORK: usize = 1 << 16;
 
 /// Largest number of intervals a table may have (256 MiB of coefficients).
 pub const MAX_INTERVALS: usize = 1 << 22;
@@ -471,27 +479,42 @@ fn expansion(a: f64, cheb: &[[f64; NC]; NC]) -> [f64; NC] {
     g
 }
 
-/// Dot product with four fixed lanes (vectorisable, and the same order of
-/// additions on every machine and run).
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (a4, a_rest) = a.split_at(a.len() - a.len() % 4);
-    let (b4, b_rest) = b.split_at(a4.len());
-    for (x, y) in a4.chunks_exact(4).zip(b4.chunks_exact(4)) {
-        for l in 0..4 {
-            acc[l] += x[l] * y[l];
+/// `R` dot products of `rows` with `x`, each summed in four interleaved
+/// lanes (lane `l` takes the terms `k = l mod 4` in order, the lanes are
+/// added pairwise, the remainder last: a fixed order, the same bits on
+/// every machine), in one pass over `x` so that the `4 R` running sums are
+/// independent chains (one product at a time waits on the latency of its
+/// four).
+fn dot_rows<const R: usize>(rows: [&[f64]; R], x: &[f64]) -> [f64; R] {
+    let q = x.len() - x.len() % 4;
+    let (x4, x_rest) = x.split_at(q);
+    let mut acc = [[0.0; 4]; R];
+    for (c, xs) in x4.chunks_exact(4).enumerate() {
+        for (a, row) in acc.iter_mut().zip(&rows) {
+            let w = &row[4 * c..4 * c + 4];
+            for l in 0..4 {
+                a[l] += w[l] * xs[l];
+            }
         }
     }
-    let mut rest = 0.0;
-    for (x, y) in a_rest.iter().zip(b_rest) {
-        rest += x * y;
+    let mut out = [0.0; R];
+    for ((o, a), row) in out.iter_mut().zip(&acc).zip(&rows) {
+        let mut rest = 0.0;
+        for (w, xv) in row[q..].iter().zip(x_rest) {
+            rest += w * xv;
+        }
+        *o = ((a[0] + a[1]) + (a[2] + a[3])) + rest;
     }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + rest
+    out
 }
 
 /// The coefficients of every interval (see the module documentation).
 fn build(h: &Harmonics, xi_lo: f64, dx: f64, n: usize) -> Vec<[f64; NC]> {
+    build_groups(h, xi_lo, dx, n, n * h.len() >= PARALLEL_WORK)
+}
+
+/// [`build`], its anchor groups on rayon's threads or not.
+fn build_groups(h: &Harmonics, xi_lo: f64, dx: f64, n: usize, parallel: bool) -> Vec<[f64; NC]> {
     let m = h.len();
     let cheb = chebyshev_monomials();
     // weights[i * m + k] = A_k G_i(a_k) with the sign of i^i's imaginary
@@ -513,28 +536,48 @@ fn build(h: &Harmonics, xi_lo: f64, dx: f64, n: usize) -> Vec<[f64; NC]> {
         rot_s[k] = s;
         rot_c[k] = c;
     }
-    let mut sin = vec![0.0; m];
-    let mut cos = vec![0.0; m];
     let mut out = vec![[0.0; NC]; n];
-    for (j, coef) in out.iter_mut().enumerate() {
-        if j % ANCHOR_PERIOD == 0 {
-            let centre = xi_lo + (j as f64 + 0.5) * dx;
-            for k in 0..m {
-                let (s, c) = (h.wavenumber[k] * centre + h.phase[k]).sin_cos();
-                sin[k] = s;
-                cos[k] = c;
+    // Each group of ANCHOR_PERIOD intervals starts from its own direct
+    // anchor, so the groups are independent: built in parallel, every
+    // coefficient is the same bits as in a serial build, in any thread count.
+    let group = |(g, coefs): (usize, &mut [[f64; NC]])| {
+        let mut sin = vec![0.0; m];
+        let mut cos = vec![0.0; m];
+        for (offset, coef) in coefs.iter_mut().enumerate() {
+            if offset == 0 {
+                let j = g * ANCHOR_PERIOD;
+                let centre = xi_lo + (j as f64 + 0.5) * dx;
+                for k in 0..m {
+                    let (s, c) = (h.wavenumber[k] * centre + h.phase[k]).sin_cos();
+                    sin[k] = s;
+                    cos[k] = c;
+                }
+            } else {
+                let rotations = rot_c.iter().zip(&rot_s);
+                for ((s, c), (rc, rs)) in sin.iter_mut().zip(cos.iter_mut()).zip(rotations) {
+                    let (s0, c0) = (*s, *c);
+                    *s = s0 * rc + c0 * rs;
+                    *c = c0 * rc - s0 * rs;
+                }
             }
-        } else {
-            for k in 0..m {
-                let (s, c) = (sin[k], cos[k]);
-                sin[k] = s * rot_c[k] + c * rot_s[k];
-                cos[k] = c * rot_c[k] - s * rot_s[k];
+            let row = |i: usize| &weights[i * m..(i + 1) * m];
+            // Three rows a pass: twelve running sums fit the registers.
+            for first in [0, 6] {
+                let even = dot_rows([row(first), row(first + 2), row(first + 4)], &sin);
+                let odd = dot_rows([row(first + 1), row(first + 3), row(first + 5)], &cos);
+                for (r, (e, o)) in even.into_iter().zip(odd).enumerate() {
+                    coef[first + 2 * r] = e;
+                    coef[first + 2 * r + 1] = o;
+                }
             }
         }
-        for (i, ci) in coef.iter_mut().enumerate() {
-            let x = if i % 2 == 0 { &sin } else { &cos };
-            *ci = dot(&weights[i * m..(i + 1) * m], x);
-        }
+    };
+    if parallel {
+        out.par_chunks_mut(ANCHOR_PERIOD)
+            .enumerate()
+            .for_each(group);
+    } else {
+        out.chunks_mut(ANCHOR_PERIOD).enumerate().for_each(group);
     }
     out
 }
@@ -783,5 +826,63 @@ mod tests {
         assert!((bessel_j(0, 1.0) / 0.765_197_686_557_966_6 - 1.0).abs() < 1e-15);
         assert!((bessel_j(1, 1.0) / 0.440_050_585_744_933_5 - 1.0).abs() < 1e-15);
         assert!((bessel_j(7, 1.0) / 1.502_325_817e-6 - 1.0).abs() < 1e-9);
+    }
+
+    /// The anchor groups built on rayon's threads give the serial build's
+    /// bits (every coefficient of a 10 m table of the paper's spectrum).
+    #[test]
+    fn a_parallel_build_is_the_serial_build_bit_for_bit() {
+        let h = spectrum(0.01, 10.0, 7);
+        let (lo, hi) = (-1.0, 9.0);
+        let dx = design_spacing(&h, hi - lo);
+        let n = ((hi - lo) / dx).ceil() as usize;
+        assert!(
+            n * h.len() >= PARALLEL_WORK,
+            "the case must take the parallel path"
+        );
+        let serial = build_groups(&h, lo, dx, n, false);
+        let parallel = build_groups(&h, lo, dx, n, true);
+        let bits =
+            |c: &[[f64; NC]]| -> Vec<u64> { c.iter().flatten().map(|v| v.to_bits()).collect() };
+        assert_eq!(bits(&serial), bits(&parallel));
+    }
+
+    /// The single dot product with four fixed lanes that the table was
+    /// built with before `dot_rows`: each of `dot_rows`' products must be
+    /// its bits.
+    #[inline]
+    fn dot(a: &[f64], b: &[f64]) -> f64 {
+        let mut acc = [0.0; 4];
+        let (a4, a_rest) = a.split_at(a.len() - a.len() % 4);
+        let (b4, b_rest) = b.split_at(a4.len());
+        for (x, y) in a4.chunks_exact(4).zip(b4.chunks_exact(4)) {
+            for l in 0..4 {
+                acc[l] += x[l] * y[l];
+            }
+        }
+        let mut rest = 0.0;
+        for (x, y) in a_rest.iter().zip(b_rest) {
+            rest += x * y;
+        }
+        ((acc[0] + acc[1]) + (acc[2] + acc[3])) + rest
+    }
+
+    /// `dot_rows` is `dot` row by row, bit for bit (lengths with and
+    /// without a remainder of four).
+    #[test]
+    fn fused_dot_products_are_the_single_ones_bit_for_bit() {
+        for m in [1usize, 4, 7, 255, 256] {
+            let u = uniforms(11, 7 * m);
+            let x = &u[6 * m..];
+            let rows: [&[f64]; 6] = std::array::from_fn(|r| &u[r * m..(r + 1) * m]);
+            let fused = dot_rows(rows, x);
+            for (r, row) in rows.iter().enumerate() {
+                assert_eq!(
+                    fused[r].to_bits(),
+                    dot(row, x).to_bits(),
+                    "m = {m}, row {r}"
+                );
+            }
+        }
     }
 }
