@@ -57,6 +57,12 @@ typedef enum RailwearStatus {
    be freed.
    */
   RAILWEAR_STATUS_PANIC = 9,
+  /*
+   A call for the devices at sleepers of a flexible track on a plant
+   of the lumped track (whose devices sit on segments and share one
+   current demand).
+   */
+  RAILWEAR_STATUS_NOT_FLEXIBLE = 10,
 } RailwearStatus;
 
 /*
@@ -148,8 +154,11 @@ enum RailwearStatus railwear_scenario_set_load(struct RailwearScenario *scenario
 
 /*
  Makes every semi-active device of the scenario take its current demand
- from [`railwear_run_set_current_demand`] instead of its built-in law;
- writes the number of devices to `*devices` (0: the input has no effect).
+ from [`railwear_run_set_current_demand`] (on a flexible track also
+ [`railwear_run_set_device_current_demand`]) instead of its built-in
+ law; writes the number of devices of the scenario's plant to
+ `*devices` (0: the input has no effect): on a flexible track the
+ devices at sleepers of its device groups, else those on segments.
 
  # Safety
  `scenario` is null or a live handle; `devices` is null or writable.
@@ -166,7 +175,10 @@ enum RailwearStatus railwear_scenario_set_external_control(struct RailwearScenar
 void railwear_scenario_free(struct RailwearScenario *scenario);
 
 /*
- Builds the plant of a scenario (the scenario can be freed afterwards).
+ Builds the plant of a scenario as `railwear simulate` does: the
+ flexible track's plant (placed for the scenario's run) when the scenario
+ has `[model.track.flexible]`, else the lumped plant. The scenario can be
+ freed afterwards.
 
  # Safety
  `scenario` is null or a live handle; `out` is null or writable.
@@ -244,10 +256,11 @@ enum RailwearStatus railwear_plant_output_index(const struct RailwearPlant *plan
 
 /*
  The stop times \[s\] in `(t0, t_end]`, where the wheel crosses a track
- segment boundary: writes their number to `*count` and, when `len` is
- enough, the times to `buf` (`buf` may be null when `len` is 0, to ask
- for the count; a shorter buffer is `RAILWEAR_STATUS_BUFFER_TOO_SHORT`
- with `*count` still written).
+ segment boundary (lumped track) or a rail node (flexible track):
+ writes their number to `*count` and, when `len` is enough, the times
+ to `buf` (`buf` may be null when `len` is 0, to ask for the count; a
+ shorter buffer is `RAILWEAR_STATUS_BUFFER_TOO_SHORT` with `*count`
+ still written).
 
  # Safety
  `plant` is null or a live handle; `buf` is null or valid for `len`
@@ -271,6 +284,33 @@ enum RailwearStatus railwear_plant_stop_times(const struct RailwearPlant *plant,
 enum RailwearStatus railwear_plant_output_grid(const struct RailwearPlant *plant,
                                                double *dt,
                                                size_t *count);
+
+/*
+ Writes the number of devices at sleepers of the flexible track to
+ `*count` (0 on the lumped track, whose devices sit on segments and
+ share one demand: [`railwear_run_set_current_demand`]). Device `k`
+ (0-based) is the one of [`railwear_plant_device_sleeper`] and
+ [`railwear_run_set_device_current_demand`].
+
+ # Safety
+ `plant` is null or a live handle; `count` is null or writable.
+ */
+enum RailwearStatus railwear_plant_device_count(const struct RailwearPlant *plant, size_t *count);
+
+/*
+ Writes the sleeper index `j` of device `device` (0-based, below
+ [`railwear_plant_device_count`]) to `*sleeper`: the device sits under
+ the sleeper at `x_j = j d` along the rail (`d` the sleeper spacing
+ \[m\]); its outputs are named `F_act[j]` \[N\], `i_des[j]` \[A\] and
+ `ddz_s[j]` \[m/s^2\]. `RAILWEAR_STATUS_NOT_FLEXIBLE` on the lumped track,
+ `RAILWEAR_STATUS_OUT_OF_RANGE` past the last device.
+
+ # Safety
+ `plant` is null or a live handle; `sleeper` is null or writable.
+ */
+enum RailwearStatus railwear_plant_device_sleeper(const struct RailwearPlant *plant,
+                                                  size_t device,
+                                                  size_t *sleeper);
 
 /*
  Starts a run of `plant` at its static equilibrium at t = 0, with the
@@ -319,9 +359,10 @@ enum RailwearStatus railwear_run_time(const struct RailwearRun *run, double *t);
 
 /*
  Sets the held current demand i_des \[A\] of every device with an
- external controller (see [`railwear_scenario_set_external_control`]);
- the plant clamps it to [0, i_max]. A new value is a discontinuity: the
- integrator restarts at the current time.
+ external controller (see [`railwear_scenario_set_external_control`]):
+ the lumped plant's one shared demand, or every device's at the sleepers
+ of a flexible track; the device clamps it to [0, i_max]. A new value is
+ a discontinuity: the integrator restarts at the current time.
 
  # Safety
  `run` is null or a live handle.
@@ -329,8 +370,38 @@ enum RailwearStatus railwear_run_time(const struct RailwearRun *run, double *t);
 enum RailwearStatus railwear_run_set_current_demand(struct RailwearRun *run, double current);
 
 /*
+ Sets the held current demand i_des \[A\] of device `device` alone
+ (0-based, below [`railwear_plant_device_count`]; at the sleeper of
+ [`railwear_plant_device_sleeper`]) on a flexible track; it acts when
+ that device's controller is external, and the device clamps it to
+ [0, i_max]. A new value is a discontinuity: the integrator restarts at
+ the current time. `RAILWEAR_STATUS_NOT_FLEXIBLE` on the lumped track,
+ `RAILWEAR_STATUS_OUT_OF_RANGE` past the last device or for a demand
+ that is not finite.
+
+ # Safety
+ `run` is null or a live handle.
+ */
+enum RailwearStatus railwear_run_set_device_current_demand(struct RailwearRun *run,
+                                                           size_t device,
+                                                           double current);
+
+/*
+ Writes the held current demand i_des \[A\] of device `device` on a
+ flexible track (as set, before the device's clamp) to `*current`;
+ statuses as [`railwear_run_set_device_current_demand`].
+
+ # Safety
+ `run` is null or a live handle; `current` is null or writable.
+ */
+enum RailwearStatus railwear_run_device_current_demand(const struct RailwearRun *run,
+                                                       size_t device,
+                                                       double *current);
+
+/*
  Puts acceleration feedback `F_des = k_opt ddz_t` (MODEL.md eq. 13) with
- gain `gain` = k_opt \[kg\] (either sign) on every device, evaluated
+ gain `gain` = k_opt \[kg\] (either sign) on every device (on a flexible
+ track each on its own sleeper's acceleration `ddz_s[j]`), evaluated
  inside the right-hand side. A new value is a discontinuity.
 
  # Safety

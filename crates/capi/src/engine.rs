@@ -1,6 +1,11 @@
 //! The safe Rust side of the C ABI and the FMU: a run of a plant that is
 //! advanced to caller-chosen times, with inputs changed in between.
 //!
+//! The plant is the one `railwear simulate` runs for the scenario
+//! ([`ScenarioPlant`]): the lumped plant of MODEL.md, or the flexible
+//! track's plant (TRACK.md, full FE or modal) when the model has a
+//! `[model.track.flexible]` table.
+//!
 //! Everything here goes through the public API of `railwear-sim`,
 //! `railwear-model`, `railwear-methods` and `railwear-ode`; the C functions
 //! in the crate root only convert pointers and errors.
@@ -10,9 +15,9 @@ use std::sync::Arc;
 
 use railwear_methods::Method;
 use railwear_model::{ControllerSpec, NamedSignals, Plant};
-use railwear_ode::{Integrator, OdeSystem, Statistics};
+use railwear_ode::{Integrator, Statistics};
 use railwear_paper::catalogue;
-use railwear_sim::{RunSpec, Scenario, tabulate_for_run};
+use railwear_sim::{RunSpec, Scenario, ScenarioPlant, tabulate_for_run};
 
 /// Why a call failed; every variant becomes one [`crate::RailwearStatus`].
 #[derive(Debug, thiserror::Error)]
@@ -57,6 +62,18 @@ pub enum CapiError {
     /// The integrator failed.
     #[error(transparent)]
     Integrator(#[from] railwear_ode::OdeError),
+    /// A call for the flexible track's devices at sleepers on a plant
+    /// without them (the lumped track, whose devices sit on segments and
+    /// share one current demand).
+    #[error(
+        "{argument}: scenario `{scenario}` runs the lumped plant, whose devices sit on track segments and share one current demand (set it for all of them); devices at sleepers exist on a flexible track ([model.track.flexible])"
+    )]
+    NotFlexible {
+        /// The argument (or call) that needs a flexible track.
+        argument: String,
+        /// The scenario's name.
+        scenario: String,
+    },
     /// The integrator's options are invalid for the plant, or it is not in this build.
     #[error("integrator `{method}`: {message}")]
     IntegratorSettings {
@@ -101,10 +118,22 @@ pub fn set_load(scenario: &mut Scenario, load: f64) -> Result<(), CapiError> {
 }
 
 /// Makes every semi-active device of the scenario take its current demand
-/// i_des \[A\] from the plant's input ([`Run::set_current_demand`]) instead
-/// of its built-in law. Returns how many devices there are (0: the input
-/// has no effect).
+/// i_des \[A\] from the plant's input ([`Run::set_current_demand`],
+/// [`Run::set_device_current_demand`]) instead of its built-in law.
+/// Returns how many devices the scenario's plant has (0: the input has no
+/// effect): on a flexible track the devices at sleepers of its device
+/// groups (`[[model.track.flexible.devices]]`, the lumped segments left
+/// as they are, since that plant does not use them), else the devices on
+/// the lumped track's segments.
 pub fn set_external_control(scenario: &mut Scenario) -> usize {
+    if let Some(flexible) = scenario.model.track.flexible.as_mut() {
+        let mut devices = 0;
+        for group in &mut flexible.devices {
+            group.device.controller = ControllerSpec::External;
+            devices += group.sleepers.len();
+        }
+        return devices;
+    }
     let mut devices = 0;
     for segment in &mut scenario.model.track.segments {
         if let Some(device) = segment.device.as_mut() {
@@ -132,33 +161,36 @@ fn positive(name: &'static str, value: f64) -> Result<(), CapiError> {
 pub struct PlantHandle {
     /// The scenario's name.
     pub name: String,
-    /// The plant, not tabulated.
-    pub plant: Plant,
+    /// The plant: the lumped one not tabulated (a [`Run`] tabulates it for
+    /// its run, as `railwear_sim::run_plant` does), the flexible one placed
+    /// and tabulated for the scenario's run (as `railwear simulate` builds it).
+    pub plant: ScenarioPlant,
     /// The scenario's run settings (duration, output spacing, integrator).
     pub run: RunSpec,
 }
 
 impl PlantHandle {
-    /// Builds the plant of `scenario`, checking its run settings as
-    /// `railwear simulate` does.
+    /// Builds the plant of `scenario` as `railwear simulate` does (the
+    /// flexible track's plant when the model has `[model.track.flexible]`,
+    /// placed for the scenario's run), checking its run settings.
     ///
     /// # Errors
-    /// [`CapiError::Model`] or [`CapiError::Scenario`] naming the parameter;
-    /// [`CapiError::Scenario`] (key `model.track.flexible`) for a scenario
-    /// with a flexible track, which the C ABI does not step yet (building
-    /// the lumped plant would drop it silently).
+    /// [`CapiError::Model`] or [`CapiError::Scenario`] naming the parameter
+    /// (keys under `track.flexible` for the flexible track, whose run
+    /// settings are checked first: its placement depends on the duration);
+    /// [`CapiError::Scenario`] for a flexible track too short for the run.
     pub fn new(scenario: &Scenario) -> Result<Self, CapiError> {
-        if scenario.model.track.flexible.is_some() {
-            return Err(CapiError::Scenario(railwear_sim::SimError::Setting {
-                key: "model.track.flexible",
-                message: format!(
-                    "scenario `{}` has a flexible track: the C ABI and the FMU step the lumped plant only; run it with `railwear simulate`",
-                    scenario.name
-                ),
-            }));
-        }
-        let plant = Plant::new(&scenario.model)?;
-        scenario.validate_run()?;
+        let plant = if scenario.model.track.flexible.is_some() {
+            scenario.validate_run()?;
+            ScenarioPlant::new(scenario).map_err(|e| match e {
+                railwear_sim::SimError::Model(m) => CapiError::Model(m),
+                other => CapiError::Scenario(other),
+            })?
+        } else {
+            let plant = Plant::new(&scenario.model)?;
+            scenario.validate_run()?;
+            ScenarioPlant::Lumped(Box::new(plant))
+        };
         Ok(Self {
             name: scenario.name.clone(),
             plant,
@@ -173,10 +205,43 @@ impl PlantHandle {
     pub fn output_grid(&self) -> (f64, usize) {
         grid(&self.plant, &self.run)
     }
+
+    /// The sleepers `j` (at `x_j = j d` along the rail) that carry a device
+    /// on the flexible track, in device order: device `k` of
+    /// [`Run::set_device_current_demand`] sits at sleeper `device_sleepers()[k]`.
+    /// Empty on the lumped track (its devices sit on segments).
+    #[must_use]
+    pub fn device_sleepers(&self) -> Vec<usize> {
+        self.plant.device_sleepers()
+    }
+
+    /// The sleeper `j` of device `device` (0-based, in device order).
+    ///
+    /// # Errors
+    /// [`CapiError::NotFlexible`] on the lumped track;
+    /// [`CapiError::IndexOutOfRange`] (kind `device`) past the last device.
+    pub fn device_sleeper(&self, device: usize) -> Result<usize, CapiError> {
+        if !matches!(self.plant, ScenarioPlant::Flexible(_)) {
+            return Err(CapiError::NotFlexible {
+                argument: format!("device {device}"),
+                scenario: self.name.clone(),
+            });
+        }
+        let sleepers = self.plant.device_sleepers();
+        sleepers
+            .get(device)
+            .copied()
+            .ok_or(CapiError::IndexOutOfRange {
+                kind: "device",
+                index: device,
+                count: sleepers.len(),
+            })
+    }
 }
 
-/// `railwear_sim::run_plant`'s output grid (samples at `k * dt`).
-fn grid(plant: &Plant, run: &RunSpec) -> (f64, usize) {
+/// `railwear_sim::run_plant`'s and `run_flexible`'s output grid (samples
+/// at `k * dt`).
+fn grid(plant: &ScenarioPlant, run: &RunSpec) -> (f64, usize) {
     let speed = plant.speed();
     let n = (run.duration * speed / run.output_spacing + 1e-9).floor() as usize + 1;
     (run.output_spacing / speed, n)
@@ -200,7 +265,8 @@ pub struct Settings {
 pub struct Snapshot {
     t: f64,
     y: Vec<f64>,
-    demand: f64,
+    /// The lumped plant's one demand, or each flexible device's \[A\].
+    demands: Vec<f64>,
     gain: Option<f64>,
     statistics: Statistics,
 }
@@ -208,23 +274,32 @@ pub struct Snapshot {
 /// A run: the plant, an integrator, and the state at the time the caller
 /// last advanced to.
 ///
-/// It starts as `railwear simulate` does: the plant's irregularity
-/// tabulated for the run (`railwear_sim::tabulate_for_run`), the stop times
-/// of the whole run, the static equilibrium at `t = 0` of the plant. A
+/// It starts as `railwear simulate` does: on the lumped track the plant's
+/// irregularity tabulated for the run (`railwear_sim::tabulate_for_run`),
+/// the stop times (segment boundaries) of the whole run, the static
+/// equilibrium at `t = 0` of the plant; on the flexible track
+/// (`railwear_sim::run_flexible`) the plant placed and tabulated for the
+/// run, the node crossings before the run's last output time as stop
+/// times, its static equilibrium with the wheel at its start. Past the
+/// scenario's duration a run steps over segment boundaries and node
+/// crossings without stopping at them (and the flexible track's wheel
+/// runs off its rail, an integrator error, a few bays later). A
 /// method with dense output (Dormand-Prince, CVODE) steps towards the
 /// run's last output time and interpolates at the times asked for, a
 /// method without lands on them, exactly as `railwear_sim::run_plant` does:
 /// advanced through the output grid with unchanged inputs, the run gives
-/// the command line's samples bit for bit (for runs of up to 20 000 output
-/// samples, which `run_plant` tabulates in one chunk).
+/// the command line's samples bit for bit (on the lumped track for runs of
+/// up to 20 000 output samples, which `run_plant` tabulates in one chunk).
 ///
 /// Changing an input ([`set_current_demand`](Self::set_current_demand),
 /// [`set_gain`](Self::set_gain)) to a new value is a discontinuity: the
 /// integrator restarts from the current state and time (re-initialised
 /// there from the interpolated state when it had stepped past it).
 pub struct Run {
-    plant: Plant,
-    integrator: Box<dyn Integrator<Plant>>,
+    /// The scenario's name (for messages).
+    name: String,
+    plant: ScenarioPlant,
+    integrator: Box<dyn Integrator<ScenarioPlant>>,
     horizon: f64,
     t: f64,
     y: Vec<f64>,
@@ -252,7 +327,8 @@ impl Run {
     /// [`CapiError::UnknownName`] for an unknown method,
     /// [`CapiError::OutOfRange`] for a tolerance or step that is not finite
     /// and > 0, [`CapiError::IntegratorSettings`] for a method that is not
-    /// available, needs a fixed step, or cannot take one, or a failure at
+    /// available, needs a fixed step, or cannot take one, CVODE's dense
+    /// linear solver on a flexible plant too large for it, or a failure at
     /// the initial state.
     pub fn new(handle: &PlantHandle, settings: &Settings) -> Result<Self, CapiError> {
         let mut run = handle.run.clone();
@@ -292,22 +368,48 @@ impl Run {
             return Err(bad("always adapts its step: a fixed step does not apply"));
         }
         let plant = &handle.plant;
+        plant
+            .check_integrator(&run)
+            .map_err(|e| bad(&e.to_string()))?;
         let options = run.integrator.options(&plant.state_scales());
         options
             .validate(plant.dim())
             .map_err(|e| bad(&e.to_string()))?;
         let (output_dt, output_count) = grid(plant, &run);
         let horizon = (output_count - 1) as f64 * output_dt;
-        let mut integrator = method.build::<Plant>(options);
-        integrator.set_stop_times(&plant.stop_times(0.0, horizon))?;
-        // The equilibrium of the untabulated plant, the right-hand side of
-        // the tabulated one: as `run_plant` starts.
-        let y0 = plant.equilibrium(0.0)?;
-        let tabulated = tabulate_for_run(plant.clone(), &run)?;
-        integrator.init(&tabulated, 0.0, &y0)?;
-        let outputs = vec![0.0; tabulated.output_names().len()];
+        // CVODE with the scenario's BDF settings, as the command line
+        // builds it (the others ignore them).
+        let mut integrator = method.build_bdf::<ScenarioPlant>(options, run.integrator.bdf());
+        let (stepped, y0, stops) = match plant {
+            ScenarioPlant::Lumped(p) => {
+                // The equilibrium of the untabulated plant, the right-hand
+                // side of the tabulated one: as `run_plant` starts.
+                let y0 = p.equilibrium(0.0)?;
+                let tabulated = tabulate_for_run((**p).clone(), &run)?;
+                let stops = p.stop_times(0.0, horizon);
+                (ScenarioPlant::Lumped(Box::new(tabulated)), y0, stops)
+            }
+            ScenarioPlant::Flexible(p) => {
+                // Placed and tabulated by `PlantHandle::new`; a node
+                // crossing at the last output time is no stop, as in
+                // `run_flexible` (CVODE refuses to be asked for the time
+                // it has just stopped at).
+                let y0 = p.equilibrium()?;
+                let stops: Vec<f64> = p
+                    .stop_times(0.0, horizon)
+                    .into_iter()
+                    .filter(|&t| t < horizon * (1.0 - 1e-12))
+                    .collect();
+                (plant.clone(), y0, stops)
+            }
+            _ => return Err(unknown_plant(&handle.name)),
+        };
+        integrator.set_stop_times(&stops)?;
+        integrator.init(&stepped, 0.0, &y0)?;
+        let outputs = vec![0.0; stepped.output_names().len()];
         let mut this = Self {
-            plant: tabulated,
+            name: handle.name.clone(),
+            plant: stepped,
             integrator,
             horizon,
             t: 0.0,
@@ -322,9 +424,10 @@ impl Run {
         Ok(this)
     }
 
-    /// The plant (tabulated for the run).
+    /// The plant (tabulated for the run): its names through
+    /// [`railwear_model::NamedSignals`].
     #[must_use]
-    pub fn plant(&self) -> &Plant {
+    pub fn plant(&self) -> &ScenarioPlant {
         &self.plant
     }
 
@@ -340,15 +443,16 @@ impl Run {
         self.t
     }
 
-    /// The state at [`time`](Self::time), in the order of
-    /// `Plant::state_names`.
+    /// The state at [`time`](Self::time), in the order of the plant's
+    /// `state_names`.
     #[must_use]
     pub fn state(&self) -> &[f64] {
         &self.y
     }
 
-    /// Every output at [`time`](Self::time), in the order of
-    /// `Plant::output_names`.
+    /// Every output at [`time`](Self::time), in the order of the plant's
+    /// `output_names` (on the flexible track the track's nodal or modal
+    /// states first, then those of `ScenarioPlant::recorded_output_names`).
     #[must_use]
     pub fn outputs(&self) -> &[f64] {
         &self.outputs
@@ -405,36 +509,141 @@ impl Run {
     }
 
     /// Sets the held current demand i_des \[A\] of every device with an
-    /// external controller (see [`set_external_control`]); the plant
-    /// clamps it to [0, i_max]. A change is a discontinuity.
+    /// external controller (see [`set_external_control`]): the lumped
+    /// plant's one shared demand, or each device's at the sleepers of the
+    /// flexible track; the device clamps it to [0, i_max]. A change is a
+    /// discontinuity.
     ///
     /// # Errors
     /// [`CapiError::OutOfRange`] for a demand that is not finite; a
     /// right-hand side that fails at the restart.
     pub fn set_current_demand(&mut self, current: f64) -> Result<(), CapiError> {
-        if !current.is_finite() {
-            return Err(CapiError::OutOfRange {
-                name: "current demand",
-                value: current,
-                valid: "a finite current [A] (clamped to [0, i_max])",
-            });
+        finite_demand(current)?;
+        match &mut self.plant {
+            ScenarioPlant::Lumped(p) => {
+                if current.to_bits() == p.current_demand().to_bits() {
+                    return Ok(());
+                }
+                p.set_current_demand(current);
+            }
+            ScenarioPlant::Flexible(p) => {
+                if p.current_demands()
+                    .iter()
+                    .all(|d| d.to_bits() == current.to_bits())
+                {
+                    return Ok(());
+                }
+                for j in p.device_sleepers() {
+                    p.set_current_demand(j, current)?;
+                }
+            }
+            _ => return Err(unknown_plant(&self.name)),
         }
-        if current.to_bits() == self.plant.current_demand().to_bits() {
-            return Ok(());
-        }
-        self.plant.set_current_demand(current);
         self.discontinuity()
     }
 
-    /// The held current demand i_des \[A\].
+    /// Sets the held current demand i_des \[A\] of device `device` alone
+    /// (0-based, in the order of [`PlantHandle::device_sleepers`]) on the
+    /// flexible track; it acts when that device's controller is external.
+    /// A change is a discontinuity.
+    ///
+    /// # Errors
+    /// [`CapiError::OutOfRange`] for a demand that is not finite;
+    /// [`CapiError::NotFlexible`] on the lumped track;
+    /// [`CapiError::IndexOutOfRange`] (kind `device`) past the last device;
+    /// a right-hand side that fails at the restart.
+    pub fn set_device_current_demand(
+        &mut self,
+        device: usize,
+        current: f64,
+    ) -> Result<(), CapiError> {
+        finite_demand(current)?;
+        let sleeper = self.device_sleeper(device)?;
+        let ScenarioPlant::Flexible(p) = &mut self.plant else {
+            return Err(unknown_plant(&self.name));
+        };
+        if p.current_demands()[device].to_bits() == current.to_bits() {
+            return Ok(());
+        }
+        p.set_current_demand(sleeper, current)?;
+        self.discontinuity()
+    }
+
+    /// The held current demand i_des \[A\] of device `device` on the
+    /// flexible track (as set, before the device's clamp).
+    ///
+    /// # Errors
+    /// As [`set_device_current_demand`](Self::set_device_current_demand).
+    pub fn device_current_demand(&self, device: usize) -> Result<f64, CapiError> {
+        self.device_sleeper(device)?;
+        match &self.plant {
+            ScenarioPlant::Flexible(p) => Ok(p.current_demands()[device]),
+            _ => Err(unknown_plant(&self.name)),
+        }
+    }
+
+    /// The sleeper of device `device` (see [`PlantHandle::device_sleeper`]).
+    fn device_sleeper(&self, device: usize) -> Result<usize, CapiError> {
+        if !matches!(self.plant, ScenarioPlant::Flexible(_)) {
+            return Err(CapiError::NotFlexible {
+                argument: format!("device {device}"),
+                scenario: self.name.clone(),
+            });
+        }
+        let sleepers = self.plant.device_sleepers();
+        sleepers
+            .get(device)
+            .copied()
+            .ok_or(CapiError::IndexOutOfRange {
+                kind: "device",
+                index: device,
+                count: sleepers.len(),
+            })
+    }
+
+    /// The held current demand i_des \[A\] of the lumped plant; on the
+    /// flexible track that of its first device (0 without devices: read
+    /// each with [`device_current_demand`](Self::device_current_demand)).
     #[must_use]
     pub fn current_demand(&self) -> f64 {
-        self.plant.current_demand()
+        match &self.plant {
+            ScenarioPlant::Lumped(p) => p.current_demand(),
+            ScenarioPlant::Flexible(p) => p.current_demands().first().copied().unwrap_or(0.0),
+            _ => 0.0,
+        }
+    }
+
+    /// Every held demand \[A\]: the lumped plant's one, or each device's.
+    fn demands(&self) -> Vec<f64> {
+        match &self.plant {
+            ScenarioPlant::Lumped(p) => vec![p.current_demand()],
+            ScenarioPlant::Flexible(p) => p.current_demands().to_vec(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Puts `demands` (from [`demands`](Self::demands)) back, without a restart.
+    fn put_demands(&mut self, demands: &[f64]) -> Result<(), CapiError> {
+        match &mut self.plant {
+            ScenarioPlant::Lumped(p) => {
+                if let Some(&d) = demands.first() {
+                    p.set_current_demand(d);
+                }
+            }
+            ScenarioPlant::Flexible(p) => {
+                for (j, &d) in p.device_sleepers().into_iter().zip(demands) {
+                    p.set_current_demand(j, d)?;
+                }
+            }
+            _ => return Err(unknown_plant(&self.name)),
+        }
+        Ok(())
     }
 
     /// Puts acceleration feedback `F_des = k_opt ddz_t` (MODEL.md eq. 13)
-    /// with gain `gain` = k_opt \[kg\] on every device, evaluated inside the
-    /// right-hand side; `None` goes back to the scenario's laws. A change
+    /// with gain `gain` = k_opt \[kg\] on every device (on the flexible
+    /// track each device on its own sleeper's acceleration `ddz_s[j]`),
+    /// evaluated inside the right-hand side; `None` goes back to the scenario's laws. A change
     /// is a discontinuity.
     ///
     /// # Errors
@@ -453,10 +662,16 @@ impl Run {
             return Ok(());
         }
         self.gain = gain;
-        self.plant.set_control_law(gain.map(|g| {
+        let law = gain.map(|g| {
             Arc::new(ControllerSpec::AccelerationFeedback { gain: g })
                 as Arc<dyn railwear_model::ControlLaw>
-        }));
+        });
+        match &mut self.plant {
+            ScenarioPlant::Lumped(p) => p.set_control_law(law),
+            // Each device with its own sleeper's acceleration as sensor.
+            ScenarioPlant::Flexible(p) => p.set_control_law(law),
+            _ => return Err(unknown_plant(&self.name)),
+        }
         self.discontinuity()
     }
 
@@ -472,7 +687,7 @@ impl Run {
         Snapshot {
             t: self.t,
             y: self.y.clone(),
-            demand: self.plant.current_demand(),
+            demands: self.demands(),
             gain: self.gain,
             statistics: self.statistics(),
         }
@@ -495,7 +710,7 @@ impl Run {
         }
         self.gain = None;
         self.set_gain(s.gain)?;
-        self.plant.set_current_demand(s.demand);
+        self.put_demands(&s.demands)?;
         self.t = s.t;
         self.y.copy_from_slice(&s.y);
         self.integrator.init(&self.plant, self.t, &self.y)?;
@@ -520,6 +735,27 @@ impl Run {
         self.plant.outputs(self.t, &self.y, &mut self.outputs)?;
         Ok(())
     }
+}
+
+/// A current demand must be finite (the device clamps it to [0, i_max]).
+fn finite_demand(current: f64) -> Result<(), CapiError> {
+    if current.is_finite() {
+        Ok(())
+    } else {
+        Err(CapiError::OutOfRange {
+            name: "current demand",
+            value: current,
+            valid: "a finite current [A] (clamped to [0, i_max])",
+        })
+    }
+}
+
+/// A kind of plant added to `ScenarioPlant` after this crate was written.
+fn unknown_plant(scenario: &str) -> CapiError {
+    CapiError::Scenario(railwear_sim::SimError::Setting {
+        key: "model.track",
+        message: format!("scenario `{scenario}`: a kind of plant the C ABI does not step"),
+    })
 }
 
 fn add(a: Statistics, b: Statistics) -> Statistics {

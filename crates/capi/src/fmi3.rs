@@ -272,6 +272,14 @@ impl Instance {
     fn build(&mut self) -> Result<(), String> {
         let p = &self.parameters;
         let mut scenario = engine::load_scenario(&p.scenario).map_err(|e| e.to_string())?;
+        if scenario.model.track.flexible.is_some() {
+            // The model description's outputs are the lumped plant's (z_t,
+            // k_t, dk_t, F_act, ... have no single flexible counterpart).
+            return Err(format!(
+                "scenario `{}` has a flexible track ([model.track.flexible]): railwear.fmu steps the lumped plant only (its outputs z_t, dz_t, k_t, dk_t, F_act, i_act, ddz_t are the lumped track's); step it through the C ABI (railwear_plant_new) or `railwear simulate`",
+                scenario.name
+            ));
+        }
         if p.speed != 0.0 {
             engine::set_speed(&mut scenario, p.speed).map_err(|e| e.to_string())?;
         }

@@ -8,13 +8,18 @@
 //! Three opaque handles:
 //! - a **scenario** ([`RailwearScenario`]): a built-in name as
 //!   `railwear scenarios` lists them, a TOML string, or a TOML file;
-//! - a **plant** ([`RailwearPlant`]) built from a scenario: named states and
-//!   outputs (MODEL.md section 8), stop times;
+//! - a **plant** ([`RailwearPlant`]) built from a scenario as `railwear
+//!   simulate` builds it (the lumped plant of MODEL.md, or the flexible
+//!   track's plant of TRACK.md when the scenario has
+//!   `[model.track.flexible]`): named states and outputs (MODEL.md section
+//!   8, TRACK.md), stop times, and on the flexible track its devices at
+//!   sleepers;
 //! - a **run** ([`RailwearRun`]): the plant with an integrator chosen by
 //!   name and tolerances, started at the plant's static equilibrium as
 //!   `railwear simulate` starts; advanced to times the caller chooses, with
-//!   the inputs (the devices' current demand i_des \[A\], an acceleration
-//!   feedback gain k_opt \[kg\]) changed in between; states and outputs read
+//!   the inputs (the devices' current demand i_des \[A\], all at once or,
+//!   on the flexible track, device by device; an acceleration feedback
+//!   gain k_opt \[kg\]) changed in between; states and outputs read
 //!   by name or index into caller buffers.
 //!
 //! Every function returns a [`RailwearStatus`]; on failure
@@ -38,9 +43,9 @@ use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use engine::{CapiError, PlantHandle, Run, Settings};
-use railwear_model::{NamedSignals, Plant};
+use railwear_model::NamedSignals;
 use railwear_paper::catalogue::SCENARIOS;
-use railwear_sim::Scenario;
+use railwear_sim::{Scenario, ScenarioPlant};
 
 /// What a call did: `RAILWEAR_STATUS_OK` or why it failed (then
 /// [`railwear_last_error`] says more).
@@ -68,6 +73,10 @@ pub enum RailwearStatus {
     /// A bug inside railwear (a caught panic); the handle involved should
     /// be freed.
     Panic = 9,
+    /// A call for the devices at sleepers of a flexible track on a plant
+    /// of the lumped track (whose devices sit on segments and share one
+    /// current demand).
+    NotFlexible = 10,
 }
 
 /// A scenario: model, run settings. Free with [`railwear_scenario_free`].
@@ -121,6 +130,7 @@ impl Failure {
                 }
                 CapiError::Scenario(_) => RailwearStatus::Scenario,
                 CapiError::Model(_) => RailwearStatus::Model,
+                CapiError::NotFlexible { .. } => RailwearStatus::NotFlexible,
                 _ => RailwearStatus::Integrator,
             },
         }
@@ -338,7 +348,7 @@ enum List {
 }
 
 impl List {
-    fn names(self, plant: &Plant) -> &[String] {
+    fn names(self, plant: &ScenarioPlant) -> &[String] {
         match self {
             Self::States => plant.state_names(),
             Self::Outputs => plant.output_names(),
@@ -563,8 +573,11 @@ pub unsafe extern "C" fn railwear_scenario_set_load(
 }
 
 /// Makes every semi-active device of the scenario take its current demand
-/// from [`railwear_run_set_current_demand`] instead of its built-in law;
-/// writes the number of devices to `*devices` (0: the input has no effect).
+/// from [`railwear_run_set_current_demand`] (on a flexible track also
+/// [`railwear_run_set_device_current_demand`]) instead of its built-in
+/// law; writes the number of devices of the scenario's plant to
+/// `*devices` (0: the input has no effect): on a flexible track the
+/// devices at sleepers of its device groups, else those on segments.
 ///
 /// # Safety
 /// `scenario` is null or a live handle; `devices` is null or writable.
@@ -597,7 +610,10 @@ pub unsafe extern "C" fn railwear_scenario_free(scenario: *mut RailwearScenario)
 
 // ---------------------------------------------------------------- plants --
 
-/// Builds the plant of a scenario (the scenario can be freed afterwards).
+/// Builds the plant of a scenario as `railwear simulate` does: the
+/// flexible track's plant (placed for the scenario's run) when the scenario
+/// has `[model.track.flexible]`, else the lumped plant. The scenario can be
+/// freed afterwards.
 ///
 /// # Safety
 /// `scenario` is null or a live handle; `out` is null or writable.
@@ -712,10 +728,11 @@ pub unsafe extern "C" fn railwear_plant_output_index(
 }
 
 /// The stop times \[s\] in `(t0, t_end]`, where the wheel crosses a track
-/// segment boundary: writes their number to `*count` and, when `len` is
-/// enough, the times to `buf` (`buf` may be null when `len` is 0, to ask
-/// for the count; a shorter buffer is `RAILWEAR_STATUS_BUFFER_TOO_SHORT`
-/// with `*count` still written).
+/// segment boundary (lumped track) or a rail node (flexible track):
+/// writes their number to `*count` and, when `len` is enough, the times
+/// to `buf` (`buf` may be null when `len` is 0, to ask for the count; a
+/// shorter buffer is `RAILWEAR_STATUS_BUFFER_TOO_SHORT` with `*count`
+/// still written).
 ///
 /// # Safety
 /// `plant` is null or a live handle; `buf` is null or valid for `len`
@@ -770,6 +787,51 @@ pub unsafe extern "C" fn railwear_plant_output_grid(
         unsafe { write(dt, step, "dt") }?;
         // SAFETY: forwarded contract.
         unsafe { write(count, n, "count") }
+    })
+}
+
+/// Writes the number of devices at sleepers of the flexible track to
+/// `*count` (0 on the lumped track, whose devices sit on segments and
+/// share one demand: [`railwear_run_set_current_demand`]). Device `k`
+/// (0-based) is the one of [`railwear_plant_device_sleeper`] and
+/// [`railwear_run_set_device_current_demand`].
+///
+/// # Safety
+/// `plant` is null or a live handle; `count` is null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn railwear_plant_device_count(
+    plant: *const RailwearPlant,
+    count: *mut usize,
+) -> RailwearStatus {
+    guard(|| {
+        // SAFETY: forwarded contract.
+        let p = unsafe { handle(plant, "plant") }?;
+        // SAFETY: forwarded contract.
+        unsafe { write(count, p.0.device_sleepers().len(), "count") }
+    })
+}
+
+/// Writes the sleeper index `j` of device `device` (0-based, below
+/// [`railwear_plant_device_count`]) to `*sleeper`: the device sits under
+/// the sleeper at `x_j = j d` along the rail (`d` the sleeper spacing
+/// \[m\]); its outputs are named `F_act[j]` \[N\], `i_des[j]` \[A\] and
+/// `ddz_s[j]` \[m/s^2\]. `RAILWEAR_STATUS_NOT_FLEXIBLE` on the lumped track,
+/// `RAILWEAR_STATUS_OUT_OF_RANGE` past the last device.
+///
+/// # Safety
+/// `plant` is null or a live handle; `sleeper` is null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn railwear_plant_device_sleeper(
+    plant: *const RailwearPlant,
+    device: usize,
+    sleeper: *mut usize,
+) -> RailwearStatus {
+    guard(|| {
+        // SAFETY: forwarded contract.
+        let p = unsafe { handle(plant, "plant") }?;
+        let j = p.0.device_sleeper(device)?;
+        // SAFETY: forwarded contract.
+        unsafe { write(sleeper, j, "sleeper") }
     })
 }
 
@@ -869,9 +931,10 @@ pub unsafe extern "C" fn railwear_run_time(run: *const RailwearRun, t: *mut f64)
 }
 
 /// Sets the held current demand i_des \[A\] of every device with an
-/// external controller (see [`railwear_scenario_set_external_control`]);
-/// the plant clamps it to [0, i_max]. A new value is a discontinuity: the
-/// integrator restarts at the current time.
+/// external controller (see [`railwear_scenario_set_external_control`]):
+/// the lumped plant's one shared demand, or every device's at the sleepers
+/// of a flexible track; the device clamps it to [0, i_max]. A new value is
+/// a discontinuity: the integrator restarts at the current time.
 ///
 /// # Safety
 /// `run` is null or a live handle.
@@ -884,8 +947,55 @@ pub unsafe extern "C" fn railwear_run_set_current_demand(
     unsafe { change(run, "run", |r| r.0.set_current_demand(current)) }
 }
 
+/// Sets the held current demand i_des \[A\] of device `device` alone
+/// (0-based, below [`railwear_plant_device_count`]; at the sleeper of
+/// [`railwear_plant_device_sleeper`]) on a flexible track; it acts when
+/// that device's controller is external, and the device clamps it to
+/// [0, i_max]. A new value is a discontinuity: the integrator restarts at
+/// the current time. `RAILWEAR_STATUS_NOT_FLEXIBLE` on the lumped track,
+/// `RAILWEAR_STATUS_OUT_OF_RANGE` past the last device or for a demand
+/// that is not finite.
+///
+/// # Safety
+/// `run` is null or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn railwear_run_set_device_current_demand(
+    run: *mut RailwearRun,
+    device: usize,
+    current: f64,
+) -> RailwearStatus {
+    // SAFETY: forwarded contract.
+    unsafe {
+        change(run, "run", |r| {
+            r.0.set_device_current_demand(device, current)
+        })
+    }
+}
+
+/// Writes the held current demand i_des \[A\] of device `device` on a
+/// flexible track (as set, before the device's clamp) to `*current`;
+/// statuses as [`railwear_run_set_device_current_demand`].
+///
+/// # Safety
+/// `run` is null or a live handle; `current` is null or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn railwear_run_device_current_demand(
+    run: *const RailwearRun,
+    device: usize,
+    current: *mut f64,
+) -> RailwearStatus {
+    guard(|| {
+        // SAFETY: forwarded contract.
+        let r = unsafe { handle(run, "run") }?;
+        let i = r.0.device_current_demand(device)?;
+        // SAFETY: forwarded contract.
+        unsafe { write(current, i, "current") }
+    })
+}
+
 /// Puts acceleration feedback `F_des = k_opt ddz_t` (MODEL.md eq. 13) with
-/// gain `gain` = k_opt \[kg\] (either sign) on every device, evaluated
+/// gain `gain` = k_opt \[kg\] (either sign) on every device (on a flexible
+/// track each on its own sleeper's acceleration `ddz_s[j]`), evaluated
 /// inside the right-hand side. A new value is a discontinuity.
 ///
 /// # Safety

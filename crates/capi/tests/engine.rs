@@ -4,7 +4,6 @@
 
 use railwear_capi::engine::{PlantHandle, Run, Settings, load_scenario};
 use railwear_model::NamedSignals;
-use railwear_paper::catalogue;
 use railwear_sim::{Scenario, run_plant};
 
 /// Every output at every sample of `railwear simulate` for `scenario`
@@ -171,16 +170,4 @@ fn restoring_a_snapshot_returns_to_its_time_and_state() {
     assert_eq!(run.time(), 0.01);
     assert_eq!(run.outputs(), &outputs[..]);
     run.advance_to(0.02).unwrap();
-}
-
-#[test]
-fn a_flexible_track_scenario_is_refused_not_stepped_as_lumped() {
-    // The C ABI steps the lumped plant; a flexible-track scenario would
-    // otherwise run its lumped segments and ignore [model.track.flexible].
-    let scenario = catalogue::load("flexible-f2").unwrap();
-    let e = PlantHandle::new(&scenario).unwrap_err().to_string();
-    assert!(
-        e.contains("model.track.flexible") && e.contains("flexible track"),
-        "{e}"
-    );
 }
