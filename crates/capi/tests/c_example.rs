@@ -210,3 +210,109 @@ fn six_significant(v: f64) -> String {
         s
     }
 }
+
+/// `flexible-f3` shortened to 16 bays of 10 elements and 30 ms (window
+/// 0.1-0.4 m), its devices at the sleepers around the wheel's path (as
+/// `tests/flexible.rs` builds it), written as a TOML file.
+fn small_flexible_toml() -> (PathBuf, railwear_sim::Scenario) {
+    let mut s = catalogue::builtin("flexible-f3").unwrap();
+    let (duration, window) = (0.03, [0.1, 0.4]);
+    let spec = s.model.track.flexible.as_mut().unwrap();
+    spec.bays = 16;
+    spec.elements_per_bay = 10;
+    spec.devices[0].sleepers =
+        railwear_sim::window_sleepers(spec, s.model.speed, duration, window).unwrap();
+    s.run.duration = duration;
+    s.run.window = window;
+    let path = std::env::temp_dir().join(format!("railwear-flexible-{}.toml", std::process::id()));
+    std::fs::write(&path, s.to_toml().unwrap()).unwrap();
+    // The reference reads the same file the C program reads.
+    let read = railwear_sim::Scenario::from_file(&path).unwrap();
+    (path, read)
+}
+
+/// The rows `examples/c/flexible_devices.c` prints, from the engine the C
+/// ABI wraps driven the same way: t, N, then F_act[j] and i_act[j] of each
+/// device.
+fn rust_flexible_rows(scenario: &railwear_sim::Scenario) -> Vec<Vec<f64>> {
+    use railwear_capi::engine::{PlantHandle, Run, Settings, set_external_control};
+    let mut scenario = scenario.clone();
+    set_external_control(&mut scenario);
+    let handle = PlantHandle::new(&scenario).unwrap();
+    let sleepers = handle.device_sleepers();
+    let index = |s: &str| handle.plant.output_index(s).unwrap();
+    let n = index("N");
+    let columns: Vec<[usize; 2]> = sleepers
+        .iter()
+        .map(|j| [index(&format!("F_act[{j}]")), index(&format!("i_act[{j}]"))])
+        .collect();
+    let mut run = Run::new(&handle, &Settings::default()).unwrap();
+    run.set_device_current_demand(0, 2.0).unwrap();
+    run.set_device_current_demand(1, 0.5).unwrap();
+    let (dt, samples) = run.output_grid();
+    (0..samples)
+        .map(|k| {
+            let t = k as f64 * dt;
+            if k == samples / 2 {
+                run.set_current_demand(1.0).unwrap();
+                run.set_device_current_demand(sleepers.len() - 1, 0.0)
+                    .unwrap();
+            }
+            run.advance_to(t).unwrap();
+            let out = run.outputs();
+            let mut row = vec![t, out[n]];
+            row.extend(columns.iter().flat_map(|c| c.map(|i| out[i])));
+            row
+        })
+        .collect()
+}
+
+/// `examples/c/flexible_devices.c` drives the devices at individual
+/// sleepers of a shortened `flexible-f3` from C: every number it prints
+/// (t, N and each device's F_act[j], i_act[j] at the 451 samples) equals
+/// the engine's run driven the same way bit for bit; in the first half
+/// device 0 (at 2 A) carries more current than device 1 (0.5 A) and the
+/// others exactly none; the bad device index and the per-device calls on
+/// a lumped plant failed with their statuses (checked inside the program,
+/// which exits non-zero otherwise).
+#[test]
+fn c_program_drives_devices_at_individual_sleepers() {
+    let (toml, scenario) = small_flexible_toml();
+    let exe = compile(
+        &repository().join("examples/c/flexible_devices.c"),
+        "flexible_devices",
+    );
+    let output = Command::new(&exe).arg(&toml).output().unwrap();
+    let _ = std::fs::remove_file(&exe);
+    let _ = std::fs::remove_file(&toml);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    for expected in [
+        "device index",
+        "device 0: scenario `paper-e7` runs the lumped plant",
+    ] {
+        assert!(stderr.contains(expected), "{stderr}");
+    }
+    let c: Vec<Vec<f64>> = String::from_utf8(output.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let rust = rust_flexible_rows(&scenario);
+    assert_eq!(c.len(), 451, "0.45 m at 1 mm");
+    assert_eq!(c.len(), rust.len());
+    let devices = (rust[0].len() - 2) / 2;
+    assert!(devices >= 3, "{devices} devices");
+    for (a, b) in c.iter().zip(&rust) {
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(x.to_bits(), y.to_bits(), "t = {}: {a:?} vs {b:?}", a[0]);
+        }
+    }
+    let before_half = &c[c.len() / 2 - 1];
+    let i_act = |d: usize| before_half[3 + 2 * d];
+    assert!(i_act(0) > i_act(1) && i_act(1) > 0.0, "{before_half:?}");
+    for d in 2..devices {
+        assert_eq!(i_act(d), 0.0, "device {d}: {before_half:?}");
+    }
+}

@@ -52,6 +52,13 @@ int main(void) {
         EXPECT(railwear_scenario_from_toml("not = [toml", &scenario), RAILWEAR_STATUS_SCENARIO);
         EXPECT(railwear_scenario_from_file("/no/such/file.toml", &scenario), RAILWEAR_STATUS_SCENARIO);
         EXPECT(railwear_scenario_set_speed(NULL, 1.0), RAILWEAR_STATUS_NULL_POINTER);
+        /* The flexible track's per-device calls on this lumped plant. */
+        size_t sleepers;
+        CHECK(railwear_plant_device_count(plant, &sleepers));
+        EXPECT(railwear_plant_device_sleeper(plant, 0, &sleepers), RAILWEAR_STATUS_NOT_FLEXIBLE);
+        EXPECT(railwear_run_set_device_current_demand(run, 0, 1.0), RAILWEAR_STATUS_NOT_FLEXIBLE);
+        EXPECT(railwear_run_device_current_demand(run, 0, &v), RAILWEAR_STATUS_NOT_FLEXIBLE);
+        EXPECT(railwear_plant_device_count(NULL, &sleepers), RAILWEAR_STATUS_NULL_POINTER);
         railwear_run_free(run);
         railwear_plant_free(plant);
         railwear_scenario_free(scenario);
