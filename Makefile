@@ -75,11 +75,14 @@ fmu: build-tests
 		docs/embedding.md railwear.fmu
 
 # FMPy validates the FMU and co-simulates it against the E4 run of
-# railwear_sim::run_plant (what `railwear simulate` runs).
+# railwear_sim::run_plant and a shortened flexible-f3 run of
+# railwear_sim::run_built (what `railwear simulate` runs).
 fmu-test: fmu venv
 	$(DEBUG)/examples/e4_reference target/fmu/e4-reference.csv
+	$(DEBUG)/examples/flexible_reference target/fmu
 	$(VENV)/bin/fmpy validate railwear.fmu
-	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/e4-reference.csv
+	$(PYTHON) crates/capi/tests/fmu/check_fmu.py railwear.fmu target/fmu/e4-reference.csv \
+		target/fmu/flexible-small.toml target/fmu/flexible-reference.csv
 
 # The Python package for the tests: the extension module that build-tests
 # compiled (test profile; .cargo/config.toml sets PYO3_BUILD_EXTENSION_MODULE

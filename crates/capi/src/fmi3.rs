@@ -4,7 +4,10 @@
 //!
 //! Between communication points the plant's own integrator runs
 //! ([`Run::advance_to`]); the input i_des \[A\] is held over a step (a new
-//! value restarts the integrator at the communication point). Parameters:
+//! value restarts the integrator at the communication point). A scenario
+//! with a flexible track runs the flexible plant with i_des on every
+//! device (each device at its sleeper under external control), its
+//! outputs mapped onto the fixed list as [`FLEXIBLE_MAPPING`] says. Parameters:
 //! the scenario (a built-in name or a TOML file), the speed v [m/s] and
 //! the load P \[N\] (0: the scenario's), the integrator and its relative
 //! tolerance (empty / 0: the scenario's), and whether the devices take
@@ -21,6 +24,7 @@ use std::ffi::{CStr, CString, c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use crate::engine::{self, PlantHandle, Run, Settings, Snapshot};
+use railwear_sim::ScenarioPlant;
 
 /// `fmi3Status`.
 pub type Fmi3Status = i32;
@@ -68,8 +72,10 @@ pub const VR_DEMAND: Vr = 10;
 pub const VR_OUTPUTS: Vr = 100;
 
 /// The outputs: (plant output name, unit, description). Every one exists
-/// for every scenario (the states `z_t`, `dz_t` and the derived outputs of
-/// MODEL.md section 8).
+/// for every scenario of the lumped track (the states `z_t`, `dz_t` and
+/// the derived outputs of MODEL.md section 8); on the flexible track the
+/// names it shares are its own outputs, and the others are what
+/// [`FLEXIBLE_MAPPING`] says.
 pub const OUTPUTS: [(&str, &str, &str); 19] = [
     ("N", "N", "normal contact force N"),
     ("T", "N", "dynamic longitudinal force T = T_c - T_c0"),
@@ -80,12 +86,32 @@ pub const OUTPUTS: [(&str, &str, &str); 19] = [
     ("s", "1", "total creepage s"),
     ("xi", "m", "position along the track xi = v t"),
     ("h", "m", "rail irregularity h(xi)"),
-    ("dk_t", "N/m", "track stiffness variation dk_t"),
-    ("k_t", "N/m", "track stiffness k_t"),
+    (
+        "dk_t",
+        "N/m",
+        "track stiffness variation dk_t (lumped track; NaN on the flexible track)",
+    ),
+    (
+        "k_t",
+        "N/m",
+        "track stiffness k_t (lumped track; NaN on the flexible track)",
+    ),
     ("delta", "m", "contact compression delta"),
-    ("F_act", "N", "device force F_act"),
-    ("i_act", "A", "device current i_act"),
-    ("ddz_t", "m/s2", "track acceleration ddz_t"),
+    (
+        "F_act",
+        "N",
+        "device force F_act (flexible track: the sum over its devices)",
+    ),
+    (
+        "i_act",
+        "A",
+        "device current i_act (flexible track: the mean over its devices)",
+    ),
+    (
+        "ddz_t",
+        "m/s2",
+        "track acceleration ddz_t (lumped track; NaN on the flexible track)",
+    ),
     ("z_wheel", "m", "wheel displacement"),
     (
         "contact_loss",
@@ -95,9 +121,9 @@ pub const OUTPUTS: [(&str, &str, &str); 19] = [
     (
         "z_t",
         "m",
-        "track displacement z_t (up positive, from the static equilibrium)",
+        "track displacement z_t (up positive, from the static equilibrium; flexible track: w_c - w_P, the rail deflection under the wheel from its static value)",
     ),
-    ("dz_t", "m/s", "track velocity dz_t"),
+    ("dz_t", "m/s", "track velocity dz_t (flexible track: dw_c)"),
 ];
 
 /// The `modelDescription.xml` of `railwear.fmu`, with `step` \[s\] as the
@@ -194,6 +220,71 @@ pub fn model_description(step: f64, stop: f64) -> String {
     x
 }
 
+/// What the outputs of [`OUTPUTS`] that only the lumped plant has are on
+/// the flexible track (logged as a warning when such a run is built).
+pub const FLEXIBLE_MAPPING: &str = "z_t is w_c - w_P (the rail deflection under the wheel from its static value at the start, up positive: the role z_t plays in delta), dz_t is dw_c, F_act the sum of the devices' forces F_act[j], i_act the mean of their currents i_act[j] (both 0 without devices); ddz_t, k_t and dk_t have no counterpart there and read NaN";
+
+/// Where one FMU output's value comes from in the plant's outputs.
+#[derive(Debug, Clone, PartialEq)]
+enum Source {
+    /// The plant's output of that index.
+    Output(usize),
+    /// The plant's output of that index plus a constant.
+    Offset(usize, f64),
+    /// The sum of these outputs (0 for none), in order.
+    Sum(Vec<usize>),
+    /// Their mean (0 for none).
+    Mean(Vec<usize>),
+    /// No counterpart on this plant: NaN.
+    Missing,
+}
+
+impl Source {
+    fn value(&self, outputs: &[f64]) -> f64 {
+        let sum = |ix: &[usize]| ix.iter().fold(0.0, |acc, &i| acc + outputs[i]);
+        match self {
+            Self::Output(i) => outputs[*i],
+            Self::Offset(i, c) => outputs[*i] + c,
+            Self::Sum(ix) => sum(ix),
+            Self::Mean(ix) if ix.is_empty() => 0.0,
+            Self::Mean(ix) => sum(ix) / ix.len() as f64,
+            Self::Missing => f64::NAN,
+        }
+    }
+}
+
+/// The sources of [`OUTPUTS`] on `plant`: each by its name on the lumped
+/// plant; on the flexible track the shared names by name and the others as
+/// [`FLEXIBLE_MAPPING`] says.
+fn output_sources(plant: &ScenarioPlant) -> Result<Vec<Source>, engine::CapiError> {
+    let find = |n: &str| engine::find(plant.output_names(), n, "output");
+    let ScenarioPlant::Flexible(p) = plant else {
+        return OUTPUTS
+            .iter()
+            .map(|(n, _, _)| find(n).map(Source::Output))
+            .collect();
+    };
+    let each = |prefix: &str| {
+        p.device_sleepers()
+            .iter()
+            .map(|j| find(&format!("{prefix}[{j}]")))
+            .collect::<Result<Vec<_>, _>>()
+    };
+    OUTPUTS
+        .iter()
+        .map(|&(name, _, _)| {
+            Ok(match name {
+                "z_t" => Source::Offset(find("w_c")?, -p.reference_deflection()),
+                "dz_t" => Source::Output(find("dw_c")?),
+                "F_act" => Source::Sum(each("F_act")?),
+                "i_act" => Source::Mean(each("i_act")?),
+                "ddz_t" | "k_t" | "dk_t" => Source::Missing,
+                other => Source::Output(find(other)?),
+            })
+        })
+        .collect()
+}
+
 /// The parameters of an instance.
 #[derive(Debug, Clone, PartialEq)]
 struct Parameters {
@@ -239,8 +330,8 @@ struct Instance {
     run: Option<Run>,
     /// The first device's b_min, b_max [N s/m] and i_max [A].
     device: Option<[f64; 3]>,
-    /// Output indices into the plant's outputs, for [`OUTPUTS`].
-    output_index: Vec<usize>,
+    /// Where each of [`OUTPUTS`] comes from in the plant's outputs.
+    output_source: Vec<Source>,
     /// The strings handed out by `fmi3GetString`, valid until the next call.
     strings: Vec<CString>,
 }
@@ -253,18 +344,23 @@ struct SavedState {
 
 impl Instance {
     fn log_error(&self, message: &str) {
+        self.log(FMI3_ERROR, message);
+    }
+
+    /// Logs `message` with `status` (`fmi3Error` or `fmi3Warning`).
+    fn log(&self, status: Fmi3Status, message: &str) {
+        let category = if status == FMI3_ERROR {
+            c"logStatusError"
+        } else {
+            c"logStatusWarning"
+        };
         if let Some(log) = self.log {
             let full = format!("{}: {message}", self.name.to_string_lossy());
             let text = CString::new(full.replace('\0', " ")).unwrap_or_default();
             // SAFETY: the callback and environment came from the importer,
             // which keeps them valid for the instance's life.
             unsafe {
-                log(
-                    self.environment,
-                    FMI3_ERROR,
-                    c"logStatusError".as_ptr(),
-                    text.as_ptr(),
-                );
+                log(self.environment, status, category.as_ptr(), text.as_ptr());
             }
         }
     }
@@ -272,14 +368,6 @@ impl Instance {
     fn build(&mut self) -> Result<(), String> {
         let p = &self.parameters;
         let mut scenario = engine::load_scenario(&p.scenario).map_err(|e| e.to_string())?;
-        if scenario.model.track.flexible.is_some() {
-            // The model description's outputs are the lumped plant's (z_t,
-            // k_t, dk_t, F_act, ... have no single flexible counterpart).
-            return Err(format!(
-                "scenario `{}` has a flexible track ([model.track.flexible]): railwear.fmu steps the lumped plant only (its outputs z_t, dz_t, k_t, dk_t, F_act, i_act, ddz_t are the lumped track's); step it through the C ABI (railwear_plant_new) or `railwear simulate`",
-                scenario.name
-            ));
-        }
         if p.speed != 0.0 {
             engine::set_speed(&mut scenario, p.speed).map_err(|e| e.to_string())?;
         }
@@ -302,18 +390,28 @@ impl Instance {
         if self.start_time > 0.0 {
             run.advance_to(self.start_time).map_err(|e| e.to_string())?;
         }
-        self.output_index = OUTPUTS
-            .iter()
-            .map(|(n, _, _)| engine::find(handle.plant.output_names(), n, "output"))
-            .collect::<Result<_, _>>()
-            .map_err(|e| e.to_string())?;
-        self.device = scenario
-            .model
-            .track
-            .segments
-            .iter()
-            .find_map(|s| s.device.as_ref())
-            .map(|d| [d.damping_min, d.damping_max, d.current_max]);
+        self.output_source = output_sources(&handle.plant).map_err(|e| e.to_string())?;
+        let first_device = match &scenario.model.track.flexible {
+            Some(f) => f.devices.first().map(|g| &g.device),
+            None => scenario
+                .model
+                .track
+                .segments
+                .iter()
+                .find_map(|s| s.device.as_ref()),
+        };
+        self.device = first_device.map(|d| [d.damping_min, d.damping_max, d.current_max]);
+        if let ScenarioPlant::Flexible(p) = &handle.plant {
+            self.log(
+                FMI3_WARNING,
+                &format!(
+                    "scenario `{}` runs the flexible track ({} devices at sleepers {:?}, i_des drives every one under external control): {FLEXIBLE_MAPPING}",
+                    scenario.name,
+                    p.device_sleepers().len(),
+                    p.device_sleepers()
+                ),
+            );
+        }
         self.run = Some(run);
         Ok(())
     }
@@ -345,8 +443,10 @@ impl Instance {
             _ if (VR_OUTPUTS..VR_OUTPUTS + OUTPUTS.len() as Vr).contains(&vr) => {
                 let k = (vr - VR_OUTPUTS) as usize;
                 self.ensure_run()?;
-                let index = self.output_index[k];
-                self.run.as_ref().map_or(f64::NAN, |r| r.outputs()[index])
+                match (&self.run, self.output_source.get(k)) {
+                    (Some(r), Some(source)) => source.value(r.outputs()),
+                    _ => f64::NAN,
+                }
             }
             _ => return Err(format!("no Float64 variable with value reference {vr}")),
         })
@@ -689,7 +789,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             mode: Mode::Instantiated,
             run: None,
             device: None,
-            output_index: Vec::new(),
+            output_source: Vec::new(),
             strings: Vec::new(),
         };
         let token_ok =

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """railwear.fmu driven by FMPy, the FMI client from PyPI (`make fmu-test`).
 
-usage: check_fmu.py railwear.fmu CLI_TIMESERIES.csv
+usage: check_fmu.py railwear.fmu CLI_TIMESERIES.csv FLEXIBLE.toml FLEXIBLE_REFERENCE.csv
 
 1. `fmpy.simulate_fmu` at the communication step of the command line's
    output grid reproduces `railwear simulate --scenario paper-e4` on N and w
@@ -13,12 +13,20 @@ usage: check_fmu.py railwear.fmu CLI_TIMESERIES.csv
 3. A Python acceleration-feedback controller at 1 kHz drives the devices of
    paper-e7 through the input i_des, with the outputs watched at 15 kHz;
    prints the window statistics against the passive track (i_des = 0).
+4. A flexible-track scenario (a shortened flexible-f3 as a TOML file, its
+   devices under external control) given as the `scenario` parameter:
+   `fmpy.simulate_fmu` reproduces `railwear_sim::run_built` (what `railwear
+   simulate` runs) on N, w and z_t (the FMU's w_c - w_P) to 1e-9 relative;
+   ddz_t, k_t, dk_t read NaN there; held at i_des = 1 A from Python, the
+   devices' mean current i_act follows the first-order lag
+   1 - exp(-t / tau) to 1e-5 A.
 
 Prints one line per check and then "N passed, N failed".
 """
 import csv
 import math
 import sys
+import tomllib
 
 import numpy as np
 from fmpy import extract, read_model_description, simulate_fmu
@@ -164,8 +172,55 @@ def readme_example(cli):
           abs(a - b) <= 1e-9 * b, f"{float(a)!r} N against {float(b)!r} N")
 
 
+def flexible_track(fmu_path, md, unzipdir, vr, toml_path, reference_csv):
+    ref = read_cli(reference_csv)
+    dt = float(ref["t"][1] - ref["t"][0])
+    stop = float(ref["t"][-1])
+    result = simulate_fmu(fmu_path, fmi_type="CoSimulation", start_time=0.0, stop_time=stop,
+                          output_interval=dt,
+                          start_values={"scenario": toml_path, "external_control": True},
+                          output=["xi", "N", "w", "z_t", "k_t", "dk_t", "ddz_t"])
+    check("simulate_fmu runs the flexible scenario on the CLI's output grid",
+          len(result) == len(ref["t"]), f"{len(result)} samples, CLI {len(ref['t'])}")
+    n = min(len(result), len(ref["t"]))
+    for name in ["N", "w", "z_t"]:
+        a = result[name][:n]
+        b = ref[name][:n]
+        err = np.max(np.abs(a - b)) / np.max(np.abs(b))
+        identical = int(np.sum(a == b))
+        check(f"the flexible track's {name} through the FMU is the CLI's", err <= 1e-9,
+              f"max |FMU - CLI| / max |CLI| = {err:.3e} over {n} samples ({identical} bit for bit)")
+    missing = all(bool(np.all(np.isnan(result[name]))) for name in ["k_t", "dk_t", "ddz_t"])
+    check("outputs without a flexible counterpart read NaN", missing, "ddz_t, k_t, dk_t")
+
+    with open(toml_path, "rb") as f:
+        tau = tomllib.load(f)["model"]["track"]["flexible"]["devices"][0]["device"]["time_constant"]
+    fmu = slave(md, unzipdir, "flexible")
+    fmu.setString([vr["scenario"]], [toml_path])
+    fmu.setBoolean([vr["external_control"]], [True])
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.setFloat64([vr["i_des"]], [1.0])
+    worst = 0.0
+    forces = []
+    for k in range(300):
+        fmu.doStep(currentCommunicationPoint=k * dt, communicationStepSize=(k + 1) * dt - k * dt)
+        i_act, force = fmu.getFloat64([vr["i_act"], vr["F_act"]])
+        worst = max(worst, abs(i_act - (1.0 - math.exp(-(k + 1) * dt / tau))))
+        forces.append(force)
+    fmu.terminate()
+    fmu.freeInstance()
+    # Dormand-Prince/Radau5 at the scenario's rtol on a smooth exponential:
+    # 1e-5 A is far above the integrator's error and far below the 0.8 A
+    # the current rises by.
+    check("i_des drives every device of the flexible track (i_act follows the lag)",
+          worst < 1e-5 and max(abs(f) for f in forces) > 0.0,
+          f"max |i_act - (1 - exp(-t/tau))| = {worst:.2e} A over 20 ms (tau {tau * 1e3:.2f} ms), "
+          f"max |F_act| (sum over devices) {max(abs(f) for f in forces):.1f} N")
+
+
 def main():
-    fmu_path, cli_csv = sys.argv[1:3]
+    fmu_path, cli_csv, flexible_toml, flexible_csv = sys.argv[1:5]
     md = read_model_description(fmu_path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzipdir = extract(fmu_path)
@@ -184,6 +239,7 @@ def main():
     check("a Python acceleration-feedback loop drives the devices through i_des", ok,
           f"device b_min {controlled['device'][0]:.4g} N s/m, b_max {controlled['device'][1]:.4g} N s/m, "
           f"i_max {controlled['device'][2]:.4g} A; window max of |w| {change:+.2f} % against passive")
+    flexible_track(fmu_path, md, unzipdir, vr, flexible_toml, flexible_csv)
     passed = sum(RESULTS)
     print(f"{passed} passed, {len(RESULTS) - passed} failed")
     sys.exit(0 if passed == len(RESULTS) else 1)
