@@ -7,7 +7,8 @@
 //! value restarts the integrator at the communication point). A scenario
 //! with a flexible track runs the flexible plant with i_des on every
 //! device (each device at its sleeper under external control), its
-//! outputs mapped onto the fixed list as [`FLEXIBLE_MAPPING`] says. Parameters:
+//! outputs mapped onto the fixed list as
+//! [`FLEXIBLE_MAPPING`](crate::fmi3::FLEXIBLE_MAPPING) says. Parameters:
 //! the scenario (a built-in name or a TOML file), the speed v [m/s] and
 //! the load P \[N\] (0: the scenario's), the integrator and its relative
 //! tolerance (empty / 0: the scenario's), and whether the devices take
