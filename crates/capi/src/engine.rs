@@ -221,22 +221,34 @@ impl PlantHandle {
     /// [`CapiError::NotFlexible`] on the lumped track;
     /// [`CapiError::IndexOutOfRange`] (kind `device`) past the last device.
     pub fn device_sleeper(&self, device: usize) -> Result<usize, CapiError> {
-        if !matches!(self.plant, ScenarioPlant::Flexible(_)) {
-            return Err(CapiError::NotFlexible {
-                argument: format!("device {device}"),
-                scenario: self.name.clone(),
-            });
-        }
-        let sleepers = self.plant.device_sleepers();
-        sleepers
-            .get(device)
-            .copied()
-            .ok_or(CapiError::IndexOutOfRange {
-                kind: "device",
-                index: device,
-                count: sleepers.len(),
-            })
+        device_sleeper(&self.plant, &self.name, device)
     }
+}
+
+/// The sleeper of device `device` of `plant` (of scenario `scenario`).
+///
+/// # Errors
+/// As [`PlantHandle::device_sleeper`].
+fn device_sleeper(
+    plant: &ScenarioPlant,
+    scenario: &str,
+    device: usize,
+) -> Result<usize, CapiError> {
+    if !matches!(plant, ScenarioPlant::Flexible(_)) {
+        return Err(CapiError::NotFlexible {
+            argument: format!("device {device}"),
+            scenario: scenario.to_string(),
+        });
+    }
+    let sleepers = plant.device_sleepers();
+    sleepers
+        .get(device)
+        .copied()
+        .ok_or(CapiError::IndexOutOfRange {
+            kind: "device",
+            index: device,
+            count: sleepers.len(),
+        })
 }
 
 /// `railwear_sim::run_plant`'s and `run_flexible`'s output grid (samples
@@ -584,21 +596,7 @@ impl Run {
 
     /// The sleeper of device `device` (see [`PlantHandle::device_sleeper`]).
     fn device_sleeper(&self, device: usize) -> Result<usize, CapiError> {
-        if !matches!(self.plant, ScenarioPlant::Flexible(_)) {
-            return Err(CapiError::NotFlexible {
-                argument: format!("device {device}"),
-                scenario: self.name.clone(),
-            });
-        }
-        let sleepers = self.plant.device_sleepers();
-        sleepers
-            .get(device)
-            .copied()
-            .ok_or(CapiError::IndexOutOfRange {
-                kind: "device",
-                index: device,
-                count: sleepers.len(),
-            })
+        device_sleeper(&self.plant, &self.name, device)
     }
 
     /// The held current demand i_des \[A\] of the lumped plant; on the
