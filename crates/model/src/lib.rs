@@ -27,6 +27,7 @@ mod energy;
 mod error;
 pub mod fixed;
 mod irregularity;
+mod lanes;
 mod linear;
 pub mod measures;
 mod outputs;

@@ -64,6 +64,7 @@ use rayon::prelude::*;
 
 use super::Harmonics;
 use crate::error::ModelError;
+use crate::lanes::dot_rows;
 
 /// Degree `D` of the polynomial on each interval (12 coefficients, 96
 /// bytes an interval). Measured against degrees 5, 7 and 9 for the paper's
@@ -479,35 +480,6 @@ fn expansion(a: f64, cheb: &[[f64; NC]; NC]) -> [f64; NC] {
     g
 }
 
-/// `R` dot products of `rows` with `x`, each summed in four interleaved
-/// lanes (lane `l` takes the terms `k = l mod 4` in order, the lanes are
-/// added pairwise, the remainder last: a fixed order, the same bits on
-/// every machine), in one pass over `x` so that the `4 R` running sums are
-/// independent chains (one product at a time waits on the latency of its
-/// four).
-fn dot_rows<const R: usize>(rows: [&[f64]; R], x: &[f64]) -> [f64; R] {
-    let q = x.len() - x.len() % 4;
-    let (x4, x_rest) = x.split_at(q);
-    let mut acc = [[0.0; 4]; R];
-    for (c, xs) in x4.chunks_exact(4).enumerate() {
-        for (a, row) in acc.iter_mut().zip(&rows) {
-            let w = &row[4 * c..4 * c + 4];
-            for l in 0..4 {
-                a[l] += w[l] * xs[l];
-            }
-        }
-    }
-    let mut out = [0.0; R];
-    for ((o, a), row) in out.iter_mut().zip(&acc).zip(&rows) {
-        let mut rest = 0.0;
-        for (w, xv) in row[q..].iter().zip(x_rest) {
-            rest += w * xv;
-        }
-        *o = ((a[0] + a[1]) + (a[2] + a[3])) + rest;
-    }
-    out
-}
-
 /// The coefficients of every interval (see the module documentation).
 fn build(h: &Harmonics, xi_lo: f64, dx: f64, n: usize) -> Vec<[f64; NC]> {
     build_groups(h, xi_lo, dx, n, n * h.len() >= PARALLEL_WORK)
@@ -845,44 +817,5 @@ mod tests {
         let bits =
             |c: &[[f64; NC]]| -> Vec<u64> { c.iter().flatten().map(|v| v.to_bits()).collect() };
         assert_eq!(bits(&serial), bits(&parallel));
-    }
-
-    /// The single dot product with four fixed lanes that the table was
-    /// built with before `dot_rows`: each of `dot_rows`' products must be
-    /// its bits.
-    #[inline]
-    fn dot(a: &[f64], b: &[f64]) -> f64 {
-        let mut acc = [0.0; 4];
-        let (a4, a_rest) = a.split_at(a.len() - a.len() % 4);
-        let (b4, b_rest) = b.split_at(a4.len());
-        for (x, y) in a4.chunks_exact(4).zip(b4.chunks_exact(4)) {
-            for l in 0..4 {
-                acc[l] += x[l] * y[l];
-            }
-        }
-        let mut rest = 0.0;
-        for (x, y) in a_rest.iter().zip(b_rest) {
-            rest += x * y;
-        }
-        ((acc[0] + acc[1]) + (acc[2] + acc[3])) + rest
-    }
-
-    /// `dot_rows` is `dot` row by row, bit for bit (lengths with and
-    /// without a remainder of four).
-    #[test]
-    fn fused_dot_products_are_the_single_ones_bit_for_bit() {
-        for m in [1usize, 4, 7, 255, 256] {
-            let u = uniforms(11, 7 * m);
-            let x = &u[6 * m..];
-            let rows: [&[f64]; 6] = std::array::from_fn(|r| &u[r * m..(r + 1) * m]);
-            let fused = dot_rows(rows, x);
-            for (r, row) in rows.iter().enumerate() {
-                assert_eq!(
-                    fused[r].to_bits(),
-                    dot(row, x).to_bits(),
-                    "m = {m}, row {r}"
-                );
-            }
-        }
     }
 }

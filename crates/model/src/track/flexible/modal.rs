@@ -423,22 +423,4 @@ enum Factor {
     Cholesky(Mat<f64>),
 }
 
-/// `a . b` over their common length, summed in four interleaved lanes
-/// (element `k` into lane `k mod 4`), then `(l0 + l1) + (l2 + l3)` and
-/// the tail: a fixed order, the same on every machine and build, that the
-/// compiler vectorises. A single running sum is bound by the addition's
-/// latency, and this product (the modal damping `D eta'`, `m^2` terms per
-/// right-hand side) is most of a modal plant's evaluation.
-pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut lanes = [0.0f64; 4];
-    for (ca, cb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
-        for l in 0..4 {
-            lanes[l] += ca[l] * cb[l];
-        }
-    }
-    let body = n - n % 4;
-    let tail: f64 = a[body..].iter().zip(&b[body..]).map(|(x, y)| x * y).sum();
-    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
-}
+pub(super) use crate::lanes::dot;
