@@ -13,8 +13,12 @@ use railwear_model::flexible::{
     FlexiblePlant, FlexibleTrack, FlexibleTrackParams, FlexibleTrackSpec, FormulationSpec,
     MassModel, ModalBasis, SleeperDevice, WheelPlacement,
 };
-use railwear_model::{ControllerSpec, Device, DeviceSpec, ModelSpec, NamedSignals, presets};
+use railwear_model::{
+    ControlInput, ControlLaw, ControllerSpec, CurrentDemand, Device, DeviceSpec, ModelSpec,
+    NamedSignals, presets,
+};
 use railwear_ode::{AbsTol, Integrator, IntegratorCore, OdeSystem, Options, solve};
+use std::sync::Arc;
 
 /// TRACK.md's track, shortened to `bays` bays of `ne` elements.
 fn track(bays: usize, ne: usize) -> FlexibleTrackParams {
@@ -125,6 +129,11 @@ fn modes_are_mass_orthonormal_eigenvectors() {
 /// records the normal force `N` \[N\] and the rail deflection under the
 /// wheel `w_c` \[m\] every 20 us for `duration` seconds.
 fn run(plant: &FlexiblePlant, duration: f64, rtol: f64) -> (Vec<f64>, Vec<f64>) {
+    run_from(plant, &plant.equilibrium().unwrap(), duration, rtol)
+}
+
+/// [`run`] from the state `y0` instead of the equilibrium.
+fn run_from(plant: &FlexiblePlant, y0: &[f64], duration: f64, rtol: f64) -> (Vec<f64>, Vec<f64>) {
     let times: Vec<f64> = (0..=(duration / 2e-5).round() as usize)
         .map(|k| k as f64 * 2e-5)
         .collect();
@@ -138,9 +147,7 @@ fn run(plant: &FlexiblePlant, duration: f64, rtol: f64) -> (Vec<f64>, Vec<f64>) 
     integrator
         .set_stop_times(&plant.stop_times(0.0, duration))
         .unwrap();
-    integrator
-        .init(plant, 0.0, &plant.equilibrium().unwrap())
-        .unwrap();
+    integrator.init(plant, 0.0, y0).unwrap();
     let (ix_n, ix_w) = (
         plant.output_index("N").unwrap(),
         plant.output_index("w_c").unwrap(),
@@ -168,30 +175,59 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The built-in acceleration feedback (the devices' own law and gain) with
+/// a sensor dead band: a sleeper acceleration below `band` \[m/s^2\] reads
+/// as zero, so a sleeper at rest asks for no current whatever the
+/// round-off in its signals (see
+/// [`acceleration_feedback_at_rest_is_decided_by_round_off`]).
+#[derive(Debug)]
+struct SensorDeadBand {
+    band: f64,
+}
+
+impl ControlLaw for SensorDeadBand {
+    fn demand(&self, input: &ControlInput) -> CurrentDemand {
+        let a = input.track_acceleration;
+        let a = if a.abs() < self.band { 0.0 } else { a };
+        input.device.demand(a, input.track_velocity, 0.0)
+    }
+}
+
 /// With every mode kept the modal plant is the FE plant in other
-/// coordinates: the same run (extended wheelset, DB irregularity) gives the
-/// same normal force and rail deflection, with three acceleration-feedback
-/// devices on the consistent mass, without devices on the lumped one. Both
-/// integrated by Dormand-Prince at rtol 1e-9; the FE run with the same mass
-/// model is the reference. Measured: consistent with devices max |dN| =
-/// 0.024 N, |dw_c| = 4.5e-11 m; lumped without devices 4e-15 m. Tolerance
-/// 1e-5 P on N (0.5 N) and 1e-6 of |w_P| on w_c (5.7e-10 m); a wrong modal
-/// force (a sign, a missing device term, the sensor not projected) is
-/// percents of N. (Lumped mass with acceleration-feedback devices differs
-/// by ~1e-8 m in w_c, 2e-5 of w_P, growing smoothly over the run and not
-/// shrinking from rtol 1e-8 to 1e-11; 6.5e-10 m at gain 1 kg, 1.8e-13 m
-/// with the devices at constant current: it comes with the sensor, the
-/// sleeper's acceleration, not the damping force. Not yet explained, so
-/// not asserted.)
+/// coordinates: the same run (extended wheelset, DB irregularity, 10 ms)
+/// gives the same normal force and rail deflection, with three
+/// acceleration-feedback devices on the consistent mass, without devices
+/// on the lumped one, and with the devices on the lumped one when their
+/// sensor has a dead band of 1e-6 m/s^2 (the sleepers' accelerations in
+/// the run are ~1 m/s^2). Both integrated by Dormand-Prince at rtol 1e-9;
+/// the FE run with the same mass model is the reference. Measured:
+/// consistent with devices max |dN| = 8.1e-4 N, |dw_c| = 3.6e-12 m;
+/// lumped without devices 1.9e-3 N, 2.0e-12 m; lumped with the
+/// dead-banded devices 1.9e-3 N, 1.4e-11 m. Tolerance 1e-5 P on N (0.5 N)
+/// and 1e-6 of |w_P| on w_c (5.7e-10 m); a wrong modal force (a sign, a
+/// missing device term, the sensor not projected) is percents of N.
+/// Lumped mass with the devices' law as it is (no dead band) differs by
+/// 1.4e-8 m in w_c (0.36 N in N): not a formulation error but the law's
+/// demand at rest, decided by round-off; pinned by
+/// [`acceleration_feedback_at_rest_is_decided_by_round_off`].
 #[test]
 fn full_modal_basis_reproduces_the_fe_plant() {
-    for (mass, params) in [
-        (MassModel::Consistent, with_devices(track(10, 4))),
-        (MassModel::Lumped, track(10, 4)),
+    let dead_band: Arc<dyn ControlLaw> = Arc::new(SensorDeadBand { band: 1e-6 });
+    for (mass, params, law) in [
+        (MassModel::Consistent, with_devices(track(10, 4)), None),
+        (MassModel::Lumped, track(10, 4), None),
+        (
+            MassModel::Lumped,
+            with_devices(track(10, 4)),
+            Some(dead_band),
+        ),
     ] {
         let placement = centred(&params);
-        let fe = FlexiblePlant::new(&extended(), &params, placement, mass).unwrap();
-        let modal = FlexiblePlant::modal(&extended(), &params, placement, mass, 1e9).unwrap();
+        let mut fe = FlexiblePlant::new(&extended(), &params, placement, mass).unwrap();
+        let mut modal = FlexiblePlant::modal(&extended(), &params, placement, mass, 1e9).unwrap();
+        let devices = fe.device_sleepers().len();
+        fe.set_control_law(law.clone());
+        modal.set_control_law(law);
         assert_eq!(modal.track_coordinates(), fe.track_dofs());
         assert!(
             (modal.reference_deflection() - fe.reference_deflection()).abs()
@@ -203,7 +239,10 @@ fn full_modal_basis_reproduces_the_fe_plant() {
         let swing = n_fe
             .iter()
             .fold(0.0_f64, |a, v| a.max((v - fe.load()).abs()));
-        eprintln!("{mass:?}: max |dN| = {dn:e} N of a swing {swing:e} N, max |dw_c| = {dw:e} m");
+        eprintln!(
+            "{mass:?}, {devices} devices: max |dN| = {dn:e} N of a swing {swing:e} N, \
+             max |dw_c| = {dw:e} m"
+        );
         assert!(swing > 1e3, "the run is excited ({swing} N)");
         assert!(dn < 1e-5 * fe.load(), "{mass:?}: max |dN| = {dn} N");
         assert!(
@@ -211,6 +250,92 @@ fn full_modal_basis_reproduces_the_fe_plant() {
             "{mass:?}: {dw} m"
         );
     }
+}
+
+/// Why the lumped mass with acceleration-feedback devices is not asserted
+/// in [`full_modal_basis_reproduces_the_fe_plant`] without a dead band:
+/// the law's demand (MODEL.md 6) depends on the ratio `k ddz / dz` only,
+/// so a sleeper at rest, whose acceleration and velocity are round-off
+/// (1e-13 m/s^2 and 1e-18 m/s), asks for the full current or none by the
+/// signs of that round-off. With the lumped (diagonal) mass the wheel's
+/// disturbance reaches a sleeper one band of `K` per stage, so the device
+/// sleepers sit at rest for the first ~40 us: there the FE plant's signals
+/// are exact zeros or the front's tail, the modal plant's the round-off
+/// of its mode sums, and one of its devices held 2 A for 30 us where the
+/// FE one asked for none (i_act 2.5e-2 A apart at 0.5 ms, decaying with
+/// tau). With the consistent mass `M^-1` is dense: every sleeper moves
+/// from the first step (dz_s 3e-11 m/s at 10 us) and both plants read
+/// the same signal. Measured (10 ms, rtol 1e-9, max |dw_c|): the lumped
+/// FE plant against itself with its initial track state scaled by
+/// 1 + 1e-12: 5.3e-9 m (consistent: 3.2e-12 m; lumped with a 1e-6 m/s^2
+/// sensor dead band: 7.4e-12 m), against itself at rtol
+/// 1e-11: 1.8e-11 m; the modal plant against it 1.4e-8 m. So the
+/// difference is the problem's own sensitivity to round-off at rest, not a
+/// formulation error (at the same state the two plants' sleeper
+/// accelerations agree to 1.5e-10 relative); the sensitivity of the
+/// result is ~1e-5 of |w_P| for any change of round-off, e.g. a reordered
+/// sum.
+#[test]
+fn acceleration_feedback_at_rest_is_decided_by_round_off() {
+    // The demand at round-off-sized signals is full scale, or none.
+    let device = Device::new(
+        &DeviceSpec::estimate(ControllerSpec::AccelerationFeedback { gain: 300.0 }),
+        "device",
+    )
+    .unwrap();
+    assert_eq!(device.demand(1e-13, 1e-18, 0.0).current, device.current_max);
+    assert_eq!(device.demand(-1e-13, 1e-18, 0.0).current, 0.0);
+    let params = with_devices(track(10, 4));
+    let placement = centred(&params);
+    let scaled = |plant: &FlexiblePlant| {
+        let mut y = plant.equilibrium().unwrap();
+        y[..plant.track_dofs()]
+            .iter_mut()
+            .for_each(|v| *v *= 1.0 + 1e-12);
+        y
+    };
+    let sensitivity = |mass, law: Option<Arc<dyn ControlLaw>>| {
+        let mut fe = FlexiblePlant::new(&extended(), &params, placement, mass).unwrap();
+        fe.set_control_law(law);
+        let (_, w) = run(&fe, 0.01, 1e-9);
+        let (_, w_scaled) = run_from(&fe, &scaled(&fe), 0.01, 1e-9);
+        max_abs_diff(&w, &w_scaled)
+    };
+    let w_p = track_w_p(&params, placement);
+    let lumped = sensitivity(MassModel::Lumped, None);
+    let consistent = sensitivity(MassModel::Consistent, None);
+    let dead_band = sensitivity(
+        MassModel::Lumped,
+        Some(Arc::new(SensorDeadBand { band: 1e-6 })),
+    );
+    let fe = FlexiblePlant::new(&extended(), &params, placement, MassModel::Lumped).unwrap();
+    let modal =
+        FlexiblePlant::modal(&extended(), &params, placement, MassModel::Lumped, 1e9).unwrap();
+    let (_, w_fe) = run(&fe, 0.01, 1e-9);
+    let (_, w_modal) = run(&modal, 0.01, 1e-9);
+    let apart = max_abs_diff(&w_fe, &w_modal);
+    eprintln!(
+        "1e-12 perturbation: lumped {lumped:e} m, consistent {consistent:e} m, lumped with a \
+         dead band {dead_band:e} m; modal against FE (lumped) {apart:e} m; |w_P| {w_p:e} m"
+    );
+    // A 1e-12 change of the state moves the lumped run by ~1e-5 of w_P...
+    assert!(lumped > 1e-6 * w_p, "{lumped} m");
+    // ...as much as the modal plant is apart from the FE one (within 10x)...
+    assert!(
+        apart > 1e-6 * w_p && apart < 10.0 * lumped,
+        "{apart} m, {lumped} m"
+    );
+    // ...and by round-off where no sensor sits at rest on a 0/0.
+    assert!(consistent < 1e-7 * w_p, "{consistent} m");
+    assert!(dead_band < 1e-7 * w_p, "{dead_band} m");
+}
+
+/// `|w_P|` \[m\], the static deflection under the wheel's load.
+fn track_w_p(params: &FlexibleTrackParams, placement: WheelPlacement) -> f64 {
+    FlexiblePlant::new(&extended(), params, placement, MassModel::Lumped)
+        .unwrap()
+        .reference_deflection()
+        .abs()
 }
 
 /// A truncated basis converges to the FE plant (consistent mass) as the
