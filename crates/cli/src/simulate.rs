@@ -13,6 +13,7 @@ use railwear_sim::{Scenario, ScenarioPlant, SimError, Summary, run_built};
 use crate::SimulateArgs;
 use crate::atomic::{AtomicFile, StagedDir};
 use crate::failure::Failure;
+use railwear_paper::atomic::sync_behind;
 
 /// File name of the streamed samples inside the output directory (CSV).
 pub const TIMESERIES: &str = "timeseries.csv";
@@ -20,6 +21,10 @@ pub const TIMESERIES: &str = "timeseries.csv";
 pub const NPY: &str = "timeseries.npy";
 /// File name of the summary inside the output directory.
 pub const SUMMARY: &str = "summary.json";
+
+/// Rows of the time series between two flushes of its data to disk while
+/// it is written (about 1 MB of CSV, 0.5 MB of `.npy`).
+const SYNC_EVERY_ROWS: usize = 2048;
 
 /// Resolution of the progress bar (ticks over the run).
 const PROGRESS_TICKS: u64 = 1000;
@@ -127,14 +132,17 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     let mut file = AtomicFile::create(&ts_path).map_err(Failure::run)?;
     let io_error = |e: std::io::Error| SimError::io(&ts_path, &e);
     let names = plant.recorded_output_names();
-    let mut series = {
-        let w = file.writer().map_err(|e| Failure::run(io_error(e)))?;
-        match format {
-            TimeseriesFormat::Csv => CsvWriter::new(w, names).map(Series::Csv),
-            TimeseriesFormat::Npy => NpyWriter::new(w, names).map(Series::Npy),
-        }
-        .map_err(|e| Failure::run(io_error(e)))?
-    };
+    let writer = file.writer().map_err(|e| Failure::run(io_error(e)))?;
+    // A second handle for flushing the data to disk while it is written.
+    let early = writer
+        .get_ref()
+        .try_clone()
+        .map_err(|e| Failure::run(io_error(e)))?;
+    let mut series = match format {
+        TimeseriesFormat::Csv => CsvWriter::new(writer, names).map(Series::Csv),
+        TimeseriesFormat::Npy => NpyWriter::new(writer, names).map(Series::Npy),
+    }
+    .map_err(|e| Failure::run(io_error(e)))?;
 
     let bar = progress_bar();
     bar.set_message(format!(
@@ -143,27 +151,39 @@ pub fn run(a: &SimulateArgs) -> Result<(), Failure> {
     ));
     let duration = scenario.run.duration;
     let mut last_tick = 0u64;
-    // The samples are formatted and written on a second thread while the
-    // run computes the next ones (the same rows in the same order).
-    let write_row = |t: f64, outputs: &[f64]| match &mut series {
-        Series::Csv(w) => w.row(t, outputs),
-        Series::Npy(w) => w.row(t, outputs),
-    };
-    let (output, written) = write_behind(names.len(), write_row, |sink| {
-        let mut observer = |t: f64, outputs: &[f64]| -> Result<(), SimError> {
-            sink.push(t, outputs).map_err(io_error)?;
-            let tick = ((t / duration).clamp(0.0, 1.0) * PROGRESS_TICKS as f64) as u64;
-            if tick != last_tick {
-                last_tick = tick;
-                bar.set_position(tick);
+    let ((output, written), flushed) = sync_behind(early, |nudge| {
+        // The samples are formatted and written on a second thread while
+        // the run computes the next ones (the same rows in the same order),
+        // and flushed to disk on a third every `SYNC_EVERY_ROWS` rows.
+        let mut rows = 0usize;
+        let series = &mut series;
+        let write_row = move |t: f64, outputs: &[f64]| {
+            rows += 1;
+            if rows.is_multiple_of(SYNC_EVERY_ROWS) {
+                nudge();
             }
-            Ok(())
+            match series {
+                Series::Csv(w) => w.row(t, outputs),
+                Series::Npy(w) => w.row(t, outputs),
+            }
         };
-        run_built(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+        write_behind(names.len(), write_row, |sink| {
+            let mut observer = |t: f64, outputs: &[f64]| -> Result<(), SimError> {
+                sink.push(t, outputs).map_err(io_error)?;
+                let tick = ((t / duration).clamp(0.0, 1.0) * PROGRESS_TICKS as f64) as u64;
+                if tick != last_tick {
+                    last_tick = tick;
+                    bar.set_position(tick);
+                }
+                Ok(())
+            };
+            run_built(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+        })
     });
     bar.finish_and_clear();
     // A writer's failure (disk full) is the cause of the run's stop.
     written.map_err(|e| Failure::run(io_error(e)))?;
+    flushed.map_err(|e| Failure::run(io_error(e)))?;
     let output = output.map_err(Failure::run)?;
     if let Series::Npy(w) = series {
         w.finish().map_err(|e| Failure::run(io_error(e)))?;

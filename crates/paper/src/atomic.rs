@@ -106,6 +106,41 @@ impl Drop for AtomicFile {
     }
 }
 
+/// Runs `body` with a `nudge` that asks a thread of its own to flush
+/// `file`'s data written so far to disk (`fdatasync`; a nudge while one is
+/// under way is merged into the next), so that a long file is mostly on
+/// disk when its [`AtomicFile::finish`] syncs it: the wait for the disk
+/// overlaps the work that writes the file instead of following it. The
+/// commit's own sync is still what makes the file durable.
+///
+/// `file` is a second handle of the file being written
+/// (`File::try_clone`). Returns what `body` returned and the first error
+/// of the flushes (an error a flush reports may not be reported again by
+/// the final sync, so it must not be dropped).
+pub fn sync_behind<R>(
+    file: File,
+    body: impl FnOnce(&(dyn Fn() + Sync)) -> R,
+) -> (R, io::Result<()>) {
+    std::thread::scope(|scope| {
+        let (nudge, nudges) = std::sync::mpsc::sync_channel::<()>(1);
+        let syncer = scope.spawn(move || -> io::Result<()> {
+            for () in nudges {
+                file.sync_data()?;
+            }
+            Ok(())
+        });
+        let result = body(&|| {
+            // Full: a flush is already asked for; it will take these bytes too.
+            let _ = nudge.try_send(());
+        });
+        drop(nudge);
+        let synced = syncer
+            .join()
+            .unwrap_or_else(|_| Err(io::Error::other("the flushing thread panicked")));
+        (result, synced)
+    })
+}
+
 /// Writes `bytes` to `path` atomically (through an [`AtomicFile`]); the
 /// parent directory must exist.
 ///
@@ -177,5 +212,31 @@ mod tests {
         assert!(err.to_string().contains("figure.png"), "{err}");
         assert_eq!(entries(&dir), ["figure.png"]);
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A file flushed while it is written (nudged after every block) and
+    /// committed is whole, and the body's result comes back; nudges after
+    /// the flushing thread is busy are merged, not queued without bound.
+    #[test]
+    fn a_file_flushed_while_written_commits_whole() {
+        let dir = scratch("sync-behind");
+        let path = dir.join("series.csv");
+        let mut file = AtomicFile::create(&path).unwrap();
+        let second = file.writer().unwrap().get_ref().try_clone().unwrap();
+        let block = vec![b'x'; 1 << 16];
+        let writer = file.writer().unwrap();
+        let (blocks, flushed) = sync_behind(second, |nudge| {
+            for _ in 0..64 {
+                writer.write_all(&block).unwrap();
+                writer.flush().unwrap();
+                nudge();
+            }
+            64usize
+        });
+        flushed.unwrap();
+        assert_eq!(blocks, 64);
+        file.commit().unwrap();
+        assert_eq!(fs::metadata(&path).unwrap().len(), 64 << 16);
+        assert_eq!(entries(&dir), ["series.csv"]);
     }
 }
