@@ -6,6 +6,10 @@
 //! does (without its final fsync and renames).
 //!
 //! The share of a run spent on output is (written - discarded) / written.
+//! `csv_behind` and `npy_behind` write as `railwear simulate` does: the
+//! rows formatted and written on a second thread while the run computes
+//! the next ones (`railwear_sim::output::write_behind`), so their share is
+//! what the overlap leaves of the output's cost.
 //!
 //! ```text
 //! cargo bench -p railwear-sim --bench output
@@ -21,7 +25,7 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use railwear_model::{NamedSignals, Plant};
 use railwear_paper::catalogue;
-use railwear_sim::output::{CsvWriter, NpyWriter};
+use railwear_sim::output::{CsvWriter, NpyWriter, write_behind};
 use railwear_sim::{Scenario, SimError, run_plant};
 
 fn e4() -> (Scenario, Plant) {
@@ -76,6 +80,43 @@ fn simulate_e4(c: &mut Criterion) {
             let mut observer = |t: f64, o: &[f64]| w.row(t, o).map_err(io);
             let out = run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
                 .expect("E4 runs");
+            w.finish().expect("npy header").flush().expect("flush");
+            black_box(out.summary.abrasion.max)
+        });
+    });
+    g.bench_function("csv_behind", |b| {
+        b.iter(|| {
+            let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
+            let mut w = CsvWriter::new(file, names).expect("header");
+            let (out, written) = write_behind(
+                names.len(),
+                |t, o| w.row(t, o),
+                |sink| {
+                    let mut observer = |t: f64, o: &[f64]| sink.push(t, o).map_err(io);
+                    run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+                },
+            );
+            written.expect("rows written");
+            let out = out.expect("E4 runs");
+            w.into_inner().flush().expect("flush");
+            black_box(out.summary.abrasion.max)
+        });
+    });
+
+    g.bench_function("npy_behind", |b| {
+        b.iter(|| {
+            let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
+            let mut w = NpyWriter::new(file, names).expect("header");
+            let (out, written) = write_behind(
+                names.len(),
+                |t, o| w.row(t, o),
+                |sink| {
+                    let mut observer = |t: f64, o: &[f64]| sink.push(t, o).map_err(io);
+                    run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+                },
+            );
+            written.expect("rows written");
+            let out = out.expect("E4 runs");
             w.finish().expect("npy header").flush().expect("flush");
             black_box(out.summary.abrasion.max)
         });
