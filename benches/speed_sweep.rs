@@ -55,7 +55,7 @@ const SERIES: [(&str, Solver); 5] = [
         Solver::Own(Method::ImplicitEuler),
     ),
     ("cvode", Solver::Own(Method::Cvode)),
-    ("diffsol_bdf", Solver::DiffsolBdf),
+    ("diffsol_bdf", Solver::DIFFSOL_BDF),
 ];
 
 /// Median-of-three (or one, for long runs) of `solver` at `setting`.

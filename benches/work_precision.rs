@@ -109,7 +109,7 @@ fn sweeps(dt_out: f64, quick: bool) -> Vec<Sweep> {
         },
         Sweep {
             label: "diffsol_bdf",
-            solver: Solver::DiffsolBdf,
+            solver: Solver::DIFFSOL_BDF,
             grid: rtols(-3.0, -10.0),
         },
     ]

@@ -27,8 +27,9 @@ use railwear_sim::{IntegratorSpec, SHORT_WAVES, Scenario, run_scenario};
 pub enum Solver {
     /// One of railwear's integrators, through [`run_scenario`].
     Own(Method),
-    /// diffsol's BDF on the same right-hand side and Jacobian ([`peer`]).
-    DiffsolBdf,
+    /// One of diffsol's implicit integrators on the same right-hand side
+    /// and Jacobian ([`peer`]).
+    Diffsol(peer::Method),
     /// CVODE with settings beyond its dense default: a sparse or band
     /// linear solver, an order cap (the flexible track's benches).
     Bdf(BdfSettings),
@@ -42,8 +43,11 @@ impl Solver {
         Self::Own(Method::ImplicitEuler),
         Self::Own(Method::Radau5),
         Self::Own(Method::Cvode),
-        Self::DiffsolBdf,
+        Self::DIFFSOL_BDF,
     ];
+
+    /// diffsol's BDF, the peer of the lumped benches.
+    pub const DIFFSOL_BDF: Self = Self::Diffsol(peer::Method::Bdf);
 
     /// The benchmark id: the method's name with `_` for `-`.
     pub fn id(self) -> &'static str {
@@ -53,7 +57,9 @@ impl Solver {
             Self::Own(Method::ImplicitEuler) => "implicit_euler",
             Self::Own(Method::Radau5) => "radau5",
             Self::Own(Method::Cvode) => "cvode",
-            Self::DiffsolBdf => "diffsol_bdf",
+            Self::Diffsol(peer::Method::Bdf) => "diffsol_bdf",
+            Self::Diffsol(peer::Method::TrBdf2) => "diffsol_tr_bdf2",
+            Self::Diffsol(peer::Method::Esdirk34) => "diffsol_esdirk34",
             Self::Bdf(b) => match b.linear_solver {
                 LinearSolver::Dense => "cvode_dense",
                 LinearSolver::Band => "cvode_band",
@@ -135,6 +141,19 @@ pub struct Work {
 }
 
 impl Work {
+    /// The own methods' counters in these terms (the right-hand sides
+    /// spent on difference Jacobians counted with the others).
+    pub fn of(st: &railwear_ode::Statistics) -> Self {
+        Self {
+            steps: st.steps,
+            rejected: st.rejected_steps,
+            rhs: st.rhs_evaluations + st.jacobian_rhs_evaluations,
+            jacobians: st.jacobian_evaluations,
+            lu: st.lu_factorisations,
+            newton: st.newton_iterations,
+        }
+    }
+
     /// The counters as CSV fields, in the column order
     /// `steps,rejected,rhs,jacobians,lu,newton`.
     pub fn csv(&self) -> String {
@@ -229,7 +248,7 @@ pub fn solver_spec(solver: Solver, setting: Setting) -> IntegratorSpec {
             i.stability_limit_detection = b.stability_limit_detection;
             i
         }
-        Solver::DiffsolBdf => spec(Method::Dopri5, setting),
+        Solver::Diffsol(_) => spec(Method::Dopri5, setting),
     }
 }
 
@@ -247,24 +266,16 @@ pub fn run(scenario: &Scenario, solver: Solver, setting: Setting) -> Result<Outc
             s.run.integrator = solver_spec(solver, setting);
             let (out, seconds) = timed(|| run_scenario(&s, None));
             let out = out.map_err(|e| e.to_string())?;
-            let st = out.summary.statistics;
             Ok(Outcome {
                 max: out.summary.abrasion.max,
                 mean: out.summary.abrasion.mean,
-                work: Work {
-                    steps: st.steps,
-                    rejected: st.rejected_steps,
-                    rhs: st.rhs_evaluations + st.jacobian_rhs_evaluations,
-                    jacobians: st.jacobian_evaluations,
-                    lu: st.lu_factorisations,
-                    newton: st.newton_iterations,
-                },
+                work: Work::of(&out.summary.statistics),
                 seconds,
             })
         }
-        Solver::DiffsolBdf => match setting {
-            Setting::Rtol(rtol) => peer::run(scenario, rtol),
-            Setting::Step(_) => Err("diffsol's BDF takes a tolerance, not a step".into()),
+        Solver::Diffsol(method) => match setting {
+            Setting::Rtol(rtol) => peer::run(scenario, method, rtol),
+            Setting::Step(_) => Err("diffsol's methods take a tolerance, not a step".into()),
         },
     }
 }
@@ -408,7 +419,10 @@ fn initial_order(solver: Solver) -> f64 {
         Solver::Own(Method::ImplicitEuler) => 1.0,
         // Tolerance-proportional for the adaptive methods, less for BDF.
         Solver::Own(Method::Dopri5 | Method::Radau5) => 1.0,
-        Solver::Own(Method::Cvode) | Solver::DiffsolBdf | Solver::Bdf(_) => 0.8,
+        Solver::Own(Method::Cvode) | Solver::Diffsol(peer::Method::Bdf) | Solver::Bdf(_) => 0.8,
+        // TR-BDF2 is second order, ESDIRK34 third: tolerance-proportional
+        // at best, as for the own one-step methods.
+        Solver::Diffsol(peer::Method::TrBdf2 | peer::Method::Esdirk34) => 1.0,
     }
 }
 

@@ -18,6 +18,9 @@
 //! | `modal_4khz_dopri5` | modal, 85 modes to 4 kHz, 176 states | Dormand-Prince |
 //! | `modal_4khz_radau5` | the same | Radau5, differenced dense Jacobian |
 //! | `modal_4khz_cvode` | the same | CVODE BDF, dense, orders capped at 2 |
+//! | `modal_4khz_diffsol_bdf` | the same | the peer: diffsol 0.19's BDF (orders 1-5), faer dense LU, differenced dense Jacobian |
+//! | `modal_4khz_diffsol_tr_bdf2` | the same | the peer: diffsol's TR-BDF2 (ESDIRK, order 2), the same linear algebra |
+//! | `modal_4khz_diffsol_esdirk34` | the same | the peer: diffsol's ESDIRK34 (order 3), the same linear algebra |
 //! | `modal_basis_4khz` | building the modal plant (the dense eigen-decomposition, the residual flexibility) | - |
 //!
 //! CVODE is run at its best configuration for this problem: KLU on the
@@ -33,10 +36,39 @@
 //! u`), so every band LU is as dense as a full one: they take 71 s and
 //! 115 s for the first 10 ms and are timed on the first 2 ms only, at the
 //! KLU setting (same steps as KLU: the linear algebra differs, not the
-//! BDF). diffsol is not here: its closure builder assembles a Jacobian
-//! from `n` actions `J v` (1968 per Jacobian) and its sparse path takes
-//! one fixed pattern, where the moving contact changes the plant's at
-//! every node crossing.
+//! BDF).
+//!
+//! The peer, diffsol (`common::peer`), runs the modal plant: 176 states,
+//! a dense Jacobian differenced once per diffsol Jacobian (its closure
+//! builder's `n` actions `J v` read a cached matrix), faer's dense LU, and
+//! the node crossings (the plant's `stop_times`, where the right-hand
+//! side's slope changes) handled as the own integrators handle them:
+//! diffsol's stop time armed at each, the left branch up to it, a restart
+//! on the right branch after it. diffsol is not run on the full FE plant,
+//! for what diffsol 0.19's API offers there:
+//! - its closure builder ([`diffsol::OdeBuilder::rhs_implicit`]) takes the
+//!   Jacobian only as its action `J v`. With a dense matrix that is 1968
+//!   actions per Jacobian; with `FaerSparseMat` (and `FaerSparseLU`,
+//!   whose symbolic factorisation is made once) `OdeBuilder::build` finds
+//!   the pattern once, by probing the action with NaN columns at `(y0, t0)`
+//!   (`find_jacobian_non_zeros`), and assembles every later Jacobian by
+//!   `JacobianColoring` from that pattern. The contact block moves with
+//!   the wheel, so the pattern at `t0` does not cover the later ones; an
+//!   action that multiplies by a superset pattern (every element on the
+//!   wheel's path, zeros stored) would make the probe find the superset,
+//!   and the coloured assembly would then be exact at a cost of one action
+//!   per colour (the wheelset's rows couple to every path DOF, so about as
+//!   many colours as path DOFs). The matrix itself can be supplied only by
+//!   implementing the equation traits (`OdeEquations`,
+//!   `OdeEquationsImplicit`; the right-hand side's `NonLinearOpJacobian::
+//!   jacobian_inplace` and `jacobian_sparsity`) and `OdeBuilder::
+//!   build_from_eqn`. Neither is built yet.
+//! - its BDF has no order cap: the order runs to `MAX_ORDER` = 5 (a
+//!   private constant of `bdf_state`; `BdfConfig` has step and Newton
+//!   limits only), and at the default orders the track's lightly damped
+//!   element modes hold a BDF step near 1 us (CVODE's 12 159 steps for the
+//!   first 10 ms, above), so the candidates on the full FE plant are
+//!   diffsol's one-step ESDIRK methods (`tr_bdf2`, L-stable; `esdirk34`).
 //!
 //! The references: full FE, Radau5 at rtol 1e-10, its convergence checked
 //! at 1e-9 (an independent check by CVODE is out of reach on the window
@@ -62,7 +94,9 @@ use railwear_model::flexible::FormulationSpec;
 use railwear_paper::catalogue;
 use railwear_sim::{Scenario, ScenarioPlant, run_built};
 
-use crate::common::{Found, Reference, Setting, Solver, machine, search_from, solver_spec};
+use crate::common::{
+    Found, Reference, Setting, Solver, Work, machine, peer, search_from, solver_spec,
+};
 use crate::paper_e4::{criterion_dir, median_seconds_in};
 
 /// Target relative error of the window max of |w| (issue 13).
@@ -106,7 +140,7 @@ struct Case {
     span: Span,
 }
 
-const CASES: [Case; 10] = [
+const CASES: [Case; 13] = [
     Case {
         id: "full_fe_radau5",
         modal: false,
@@ -171,6 +205,24 @@ const CASES: [Case; 10] = [
         solver: bdf2(LinearSolver::Dense),
         span: Span::Searched,
     },
+    Case {
+        id: "modal_4khz_diffsol_bdf",
+        modal: true,
+        solver: Solver::Diffsol(peer::Method::Bdf),
+        span: Span::Searched,
+    },
+    Case {
+        id: "modal_4khz_diffsol_tr_bdf2",
+        modal: true,
+        solver: Solver::Diffsol(peer::Method::TrBdf2),
+        span: Span::Searched,
+    },
+    Case {
+        id: "modal_4khz_diffsol_esdirk34",
+        modal: true,
+        solver: Solver::Diffsol(peer::Method::Esdirk34),
+        span: Span::Searched,
+    },
 ];
 
 /// `flexible-f2` in the formulation asked for.
@@ -195,6 +247,19 @@ fn configured(modal: bool, solver: Solver, setting: Setting, span: Span) -> Scen
         s.run.duration = d;
     }
     s
+}
+
+/// One run of `s` from the built `plant` by `solver` at `setting` (the
+/// own methods by `run_built`, diffsol by [`peer::run_built`]): the window
+/// max of |w| \[N\] and the work.
+fn run_once(solver: Solver, s: &Scenario, plant: &ScenarioPlant, setting: Setting) -> (f64, Work) {
+    if let Solver::Diffsol(method) = solver {
+        let (max, _, work) =
+            peer::run_built(plant, &s.run, method, setting.value()).expect("the run succeeds");
+        return (max, work);
+    }
+    let out = run_built(&s.name, plant, &s.run, None).expect("the run succeeds");
+    (out.summary.abrasion.max, Work::of(&out.summary.statistics))
 }
 
 /// What the group found for one case.
@@ -252,9 +317,9 @@ pub fn flexible_e4(c: &mut Criterion) {
     let mut printed_machine = false;
     for case in CASES {
         // Built when the case is selected: the search, then the plant.
-        let mut prepared: Option<(Scenario, ScenarioPlant)> = None;
+        let mut prepared: Option<(Scenario, ScenarioPlant, Setting)> = None;
         group.bench_function(case.id, |b| {
-            let (s, plant) = prepared.get_or_insert_with(|| {
+            let (s, plant, setting) = prepared.get_or_insert_with(|| {
                 if !printed_machine {
                     eprintln!("flexible_e4: {}", machine());
                     printed_machine = true;
@@ -262,14 +327,11 @@ pub fn flexible_e4(c: &mut Criterion) {
                 let row = prepare(case, &mut refs, &rows);
                 let s = configured(case.modal, case.solver, row.found.setting, case.span);
                 let plant = ScenarioPlant::new(&s).expect("the plant builds");
+                let setting = row.found.setting;
                 rows.push(row);
-                (s, plant)
+                (s, plant, setting)
             });
-            b.iter(|| {
-                let out =
-                    run_built(&s.name, black_box(&*plant), &s.run, None).expect("the run succeeds");
-                black_box(out.summary.statistics.steps)
-            });
+            b.iter(|| black_box(run_once(case.solver, s, black_box(&*plant), *setting).0));
         });
     }
     let s = base(true);
@@ -313,7 +375,10 @@ fn prepare(case: Case, refs: &mut References, rows: &[Row]) -> Row {
             // and implicit Euler from 1e-5, where a full FE run takes
             // seconds (their cost grows fastest with the tolerance).
             let initial = match case.solver {
-                Solver::Own(Method::Radau5 | Method::Dopri5) => Setting::Rtol(1e-6),
+                Solver::Own(Method::Radau5 | Method::Dopri5)
+                | Solver::Diffsol(peer::Method::TrBdf2 | peer::Method::Esdirk34) => {
+                    Setting::Rtol(1e-6)
+                }
                 _ => Setting::Rtol(1e-5),
             };
             search_from(
@@ -363,17 +428,9 @@ fn prepare(case: Case, refs: &mut References, rows: &[Row]) -> Row {
     let timed = configured(case.modal, case.solver, found.setting, case.span);
     let simulated = timed.run.duration;
     let plant = ScenarioPlant::new(&timed).expect("the plant builds");
-    let out = run_built(&timed.name, &plant, &timed.run, None).expect("the run succeeds");
-    let st = out.summary.statistics;
-    let work = format!(
-        "steps {}, rejected {}, rhs {}, jacobians {}, LU {}, Newton {}",
-        st.steps,
-        st.rejected_steps,
-        st.rhs_evaluations + st.jacobian_rhs_evaluations,
-        st.jacobian_evaluations,
-        st.lu_factorisations,
-        st.newton_iterations
-    );
+    let work = run_once(case.solver, &timed, &plant, found.setting)
+        .1
+        .describe();
     let model_error = if case.modal {
         let full = refs.get(false);
         format!(
@@ -483,6 +540,22 @@ fn summary(rows: &[Row], refs: &References, since: SystemTime) {
             k.found.error,
             a.found.error,
             ta / tk
+        );
+    }
+    // The modal plant: the peer's fastest against the rest's, both on target.
+    let modal_fastest = |peer: bool| {
+        rows.iter()
+            .filter(|r| r.case.modal && r.found.on_target)
+            .filter(|r| matches!(r.case.solver, Solver::Diffsol(_)) == peer)
+            .filter_map(|r| median(r.case.id).map(|t| (r.case.id, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    if let (Some((pid, tp)), Some((oid, to))) = (modal_fastest(true), modal_fastest(false)) {
+        let _ = writeln!(
+            md,
+            "\nModal (on the target): diffsol's fastest, `{pid}`, takes {:.3} x the time of the \
+             fastest of the others run, `{oid}`.",
+            tp / to
         );
     }
     for r in rows {

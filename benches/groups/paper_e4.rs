@@ -66,8 +66,8 @@ fn run_once(s: &Scenario, solver: Solver, setting: Setting) -> f64 {
                 .abrasion
                 .max
         }
-        Solver::DiffsolBdf => {
-            peer::run_untimed(s, setting.value())
+        Solver::Diffsol(method) => {
+            peer::run_untimed(s, method, setting.value())
                 .expect("the run succeeds")
                 .0
         }
