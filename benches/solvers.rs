@@ -6,7 +6,7 @@
 //! |---|---|
 //! | `torsional_standin` | each method on [`TorsionalCreep`] at 15 m/s over 0.1 s, at settings for the same error |
 //! | `cvode_linear_solvers` | CVODE's dense, band, KLU and GMRES linear solvers on the 1-D Brusselator (200 and 2 000 states) at rtol 1e-6, error beside the time |
-//! | `flexible_e4` | `flexible-f2` on the full FE plant (Radau5) and the modal one (4 kHz; Dormand-Prince, Radau5), and building the modal plant |
+//! | `flexible_e4` | `flexible-f2` on the full FE plant (Radau5, CVODE, diffsol's ESDIRK34) and the modal one (4 kHz; Dormand-Prince, Radau5, CVODE, diffsol's BDF, TR-BDF2, ESDIRK34), and building the modal plant |
 //! | `flexible_scaling` | `flexible-f2` on the full FE plant with n_bays 20-320: cost per step against the number of states, the log-log slope |
 //! | `paper_e4` | one full E4 simulation (`paper-e4`, 0.5 s, 7.5 m, outputs every mm) per method, and diffsol's BDF, at settings for the same error of the window max of abs(w) |
 //!

@@ -1,8 +1,8 @@
 //! Shared by the work-precision and speed benches (`solvers`' group `paper_e4`,
 //! `work_precision`, `speed_sweep`): full runs of the paper's experiments,
 //! their reference, the error of the window max and mean of |w|, the search
-//! for settings that reach a target error, and diffsol's BDF on the same
-//! plant.
+//! for settings that reach a target error, and diffsol's implicit
+//! integrators (the peer) on the same plants, lumped or flexible.
 //!
 //! Everything is measured at start-up, never hard-coded: the preset's
 //! parameters are still being calibrated, and every number printed or

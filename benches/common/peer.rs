@@ -12,7 +12,12 @@
 //! lumped plant), else forward differences by
 //! [`FiniteDifferenceJacobian`] (`n + 1` right-hand sides, the increments
 //! CVODE's difference quotients use; the modal plant, as Radau5 and CVODE
-//! difference it).
+//! difference it). A plant with a sparse analytic Jacobian (the full FE
+//! plant) goes through diffsol's sparse path instead (`FaerSparseMat`,
+//! `FaerSparseLU`): diffsol finds the pattern once by probing the action
+//! and assembles by colouring from it, so the action multiplies by the
+//! union of the patterns the run meets ([`Superset`]), and the assembly is
+//! one action per colour.
 //!
 //! The right-hand side jumps (lumped segment boundaries) or changes slope
 //! (the flexible track's node crossings) at the plant's
@@ -35,14 +40,15 @@
 //! spectra formed. [`run_built`] does the same from a built plant.
 
 use std::cell::{Cell, RefCell};
+use std::collections::HashMap;
 
 use diffsol::{
-    FaerLU, FaerMat, FaerVec, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason,
-    Vector,
+    FaerLU, FaerMat, FaerSparseLU, FaerSparseMat, FaerVec, OdeBuilder, OdeEquations,
+    OdeSolverMethod, OdeSolverStopReason, Vector,
 };
 use railwear_model::measures::{Spectrum, WindowAccumulator};
 use railwear_model::{NamedSignals, Plant};
-use railwear_ode::{Branch, FiniteDifferenceJacobian, OdeSystem};
+use railwear_ode::{Branch, FiniteDifferenceJacobian, OdeSystem, SparsityPattern};
 use railwear_sim::{RunSpec, SHORT_WAVES, Scenario, ScenarioPlant};
 
 use super::{Outcome, Work, timed};
@@ -69,12 +75,104 @@ impl Method {
     }
 }
 
-/// The last Jacobian the action closure evaluated, and where.
+/// The last Jacobian the action closure evaluated, and where: dense
+/// column-major, or the values of [`Superset::pattern`].
 struct JacobianCache {
     t: f64,
     y: Vec<f64>,
     jac: Vec<f64>,
     valid: bool,
+}
+
+/// The sparse Jacobian of a plant whose pattern moves (the full FE plant's
+/// contact block follows the wheel from element to element): the union of
+/// every pattern the run meets, each filled analytically
+/// ([`OdeSystem::sparse_jacobian`]) and scattered into it. The action
+/// multiplies by every stored entry, zeros included, so diffsol's NaN
+/// probe of the action at `(y0, t0)` finds the union, and its coloured
+/// assembly from that pattern is exact at every element.
+struct Superset {
+    /// The union of the patterns.
+    pattern: SparsityPattern,
+    /// Per pattern key: the plant's pattern, and where each of its entries
+    /// sits in [`Self::pattern`].
+    parts: HashMap<u64, (SparsityPattern, Vec<usize>)>,
+    /// The plant's values on one part's pattern.
+    scratch: Vec<f64>,
+}
+
+impl Superset {
+    /// The union of the patterns at `0`, at `t_end`, at each stop time and
+    /// inside each interval between them (every element the wheel is on).
+    fn of(plant: &ScenarioPlant, stops: &[f64], t_end: f64) -> Result<Self, String> {
+        let n = plant.dim();
+        let mut times = vec![0.0];
+        let mut previous = 0.0;
+        for &t in stops.iter().chain([t_end].iter()) {
+            times.extend([0.5 * (previous + t), t]);
+            previous = t;
+        }
+        let mut parts = HashMap::new();
+        let mut entries = Vec::new();
+        for t in times {
+            let key = plant.jacobian_pattern_key(t);
+            if parts.contains_key(&key) {
+                continue;
+            }
+            let part = plant
+                .jacobian_pattern(t)
+                .ok_or_else(|| format!("no Jacobian pattern at t = {t:.6e} s"))?;
+            entries.extend(Self::entries(&part));
+            parts.insert(key, (part, Vec::new()));
+        }
+        let pattern = SparsityPattern::from_entries(n, &entries).map_err(|e| e.to_string())?;
+        let mut largest = 0;
+        for (part, map) in parts.values_mut() {
+            *map = Self::entries(part)
+                .map(|(r, c)| pattern.position(r, c).expect("the union holds every part"))
+                .collect();
+            largest = largest.max(part.nnz());
+        }
+        Ok(Self {
+            pattern,
+            parts,
+            scratch: vec![0.0; largest],
+        })
+    }
+
+    /// `(row, column)` of each entry of `p`, in its storage order.
+    fn entries(p: &SparsityPattern) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..p.dim()).flat_map(move |c| {
+            (p.col_starts()[c]..p.col_starts()[c + 1]).map(move |k| (p.row_indices()[k], c))
+        })
+    }
+
+    /// The plant's Jacobian at `(t, y)` into `values` (on [`Self::pattern`]).
+    fn fill(&mut self, plant: &ScenarioPlant, t: f64, y: &[f64], values: &mut [f64]) -> bool {
+        let Some((part, map)) = self.parts.get(&plant.jacobian_pattern_key(t)) else {
+            return false;
+        };
+        let small = &mut self.scratch[..part.nnz()];
+        if plant.sparse_jacobian(t, y, small).is_err() {
+            return false;
+        }
+        values.fill(0.0);
+        for (&k, &v) in map.iter().zip(small.iter()) {
+            values[k] = v;
+        }
+        true
+    }
+
+    /// `out = J v` over every stored entry (zeros too: see the type).
+    fn mul(&self, values: &[f64], v: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        let (starts, rows) = (self.pattern.col_starts(), self.pattern.row_indices());
+        for (c, vc) in v.iter().enumerate() {
+            for k in starts[c]..starts[c + 1] {
+                out[rows[k]] += values[k] * vc;
+            }
+        }
+    }
 }
 
 /// One full run of `scenario` by diffsol's `method` at relative tolerance
@@ -166,10 +264,20 @@ pub fn run_built(
             plant.rhs(t, x, dydt)
         }
     };
+    // A sparse analytic Jacobian goes through diffsol's sparse path (faer's
+    // sparse LU) on the union of its patterns; else a dense one.
+    let superset = if plant.has_sparse_jacobian() {
+        Some(RefCell::new(Superset::of(plant, &stops, t_end)?))
+    } else {
+        None
+    };
+    let stored = superset
+        .as_ref()
+        .map_or(n * n, |s| s.borrow().pattern.nnz());
     let cache = RefCell::new(JacobianCache {
         t: f64::NAN,
         y: vec![0.0; n],
-        jac: vec![0.0; n * n],
+        jac: vec![0.0; stored],
         valid: false,
     });
     let fd = RefCell::new((FiniteDifferenceJacobian::new(n), vec![0.0; n], vec![0.0; n]));
@@ -184,7 +292,9 @@ pub fn run_built(
         let mut c = cache.borrow_mut();
         if !(c.valid && c.t == t && c.y == x) {
             jac_evals.set(jac_evals.get() + 1);
-            c.valid = if analytic {
+            c.valid = if let Some(sup) = &superset {
+                sup.borrow_mut().fill(plant, t, x, &mut c.jac)
+            } else if analytic {
                 plant.jacobian(t, x, &mut c.jac).is_ok()
             } else {
                 let branch = if t >= left_from.get() {
@@ -210,6 +320,10 @@ pub fn run_built(
             out.fill(f64::NAN);
             return;
         }
+        if let Some(sup) = &superset {
+            sup.borrow().mul(&c.jac, v, out);
+            return;
+        }
         // Column-major: out = J v.
         out.fill(0.0);
         for (j, vj) in v.iter().enumerate() {
@@ -221,15 +335,6 @@ pub fn run_built(
         }
     };
     let init = |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&y0);
-    let mut problem = OdeBuilder::<FaerMat<f64>>::new()
-        .t0(0.0)
-        .rtol(rtol)
-        .atol(atol.clone())
-        .rhs_implicit(rhs, jac_action)
-        .init(init, n)
-        .build()
-        .map_err(|e| format!("diffsol problem: {e}"))?;
-    problem.ode_options.max_number_timesteps = 10_000_000;
     let driver = Driver {
         plant,
         run,
@@ -243,27 +348,50 @@ pub fn run_built(
             plant.rhs(t, y, dy).map_err(|e| e.to_string())
         },
     };
-    let (max, mean, mut work) = match method {
-        Method::Bdf => driver.drive(
-            problem
-                .bdf::<FaerLU<f64>>()
-                .map_err(|e| format!("diffsol BDF: {e}"))?,
-        ),
-        Method::TrBdf2 => driver.drive(
-            problem
-                .tr_bdf2::<FaerLU<f64>>()
-                .map_err(|e| format!("diffsol TR-BDF2: {e}"))?,
-        ),
-        Method::Esdirk34 => driver.drive(
-            problem
-                .esdirk34::<FaerLU<f64>>()
-                .map_err(|e| format!("diffsol ESDIRK34: {e}"))?,
-        ),
+    // The same closures on either matrix type, with its LU.
+    macro_rules! solve_with {
+        ($matrix:ty, $lu:ty) => {{
+            let mut problem = OdeBuilder::<$matrix>::new()
+                .t0(0.0)
+                .rtol(rtol)
+                .atol(atol.clone())
+                .rhs_implicit(&rhs, &jac_action)
+                .init(&init, n)
+                .build()
+                .map_err(|e| format!("diffsol problem: {e}"))?;
+            problem.ode_options.max_number_timesteps = 10_000_000;
+            match method {
+                Method::Bdf => driver.drive(
+                    problem
+                        .bdf::<$lu>()
+                        .map_err(|e| format!("diffsol BDF: {e}"))?,
+                ),
+                Method::TrBdf2 => driver.drive(
+                    problem
+                        .tr_bdf2::<$lu>()
+                        .map_err(|e| format!("diffsol TR-BDF2: {e}"))?,
+                ),
+                Method::Esdirk34 => driver.drive(
+                    problem
+                        .esdirk34::<$lu>()
+                        .map_err(|e| format!("diffsol ESDIRK34: {e}"))?,
+                ),
+            }
+        }};
+    }
+    let (max, mean, mut work) = if superset.is_some() {
+        solve_with!(FaerSparseMat<f64>, FaerSparseLU<f64>)
+    } else {
+        solve_with!(FaerMat<f64>, FaerLU<f64>)
     }?;
     work.rhs = rhs_calls.get();
     work.jacobians = jac_evals.get();
     Ok((max, mean, work))
 }
+
+/// The right branch's derivative `dy = f(t, y)` at a stop time, the
+/// restart's (it also drops the Jacobian cache).
+type Restart<'r> = dyn Fn(f64, &[f64], &mut [f64]) -> Result<(), String> + 'r;
 
 /// What stepping a diffsol solver through a run needs, whichever method.
 struct Driver<'r> {
@@ -275,8 +403,8 @@ struct Driver<'r> {
     /// Where the left branch starts (the armed stop time).
     left_from: &'r Cell<f64>,
     rhs_failed: &'r Cell<bool>,
-    /// The right branch's derivative at a stop time (drops the Jacobian cache).
-    restart: &'r dyn Fn(f64, &[f64], &mut [f64]) -> Result<(), String>,
+    /// The restart at a stop time.
+    restart: &'r Restart<'r>,
 }
 
 impl Driver<'_> {

@@ -15,6 +15,7 @@
 //! | `full_fe_cvode_klu_first_10ms` | the same, first 10 ms | CVODE BDF, KLU, CVODE's default orders 1-5, at the KLU setting |
 //! | `full_fe_cvode_band_first_2ms` | the same, first 2 ms | CVODE BDF, band LU, orders capped at 2, at the KLU setting |
 //! | `full_fe_cvode_gmres_first_2ms` | the same, first 2 ms | CVODE BDF, GMRES with the band preconditioner, orders capped at 2, at the KLU setting |
+//! | `full_fe_diffsol_esdirk34` | the same | the peer: diffsol 0.19's ESDIRK34, faer sparse LU on the union of the Jacobian's patterns over the run, filled analytically |
 //! | `modal_4khz_dopri5` | modal, 85 modes to 4 kHz, 176 states | Dormand-Prince |
 //! | `modal_4khz_radau5` | the same | Radau5, differenced dense Jacobian |
 //! | `modal_4khz_cvode` | the same | CVODE BDF, dense, orders capped at 2 |
@@ -38,37 +39,36 @@
 //! KLU setting (same steps as KLU: the linear algebra differs, not the
 //! BDF).
 //!
-//! The peer, diffsol (`common::peer`), runs the modal plant: 176 states,
-//! a dense Jacobian differenced once per diffsol Jacobian (its closure
-//! builder's `n` actions `J v` read a cached matrix), faer's dense LU, and
-//! the node crossings (the plant's `stop_times`, where the right-hand
-//! side's slope changes) handled as the own integrators handle them:
-//! diffsol's stop time armed at each, the left branch up to it, a restart
-//! on the right branch after it. diffsol is not run on the full FE plant,
-//! for what diffsol 0.19's API offers there:
-//! - its closure builder ([`diffsol::OdeBuilder::rhs_implicit`]) takes the
-//!   Jacobian only as its action `J v`. With a dense matrix that is 1968
-//!   actions per Jacobian; with `FaerSparseMat` (and `FaerSparseLU`,
-//!   whose symbolic factorisation is made once) `OdeBuilder::build` finds
-//!   the pattern once, by probing the action with NaN columns at `(y0, t0)`
-//!   (`find_jacobian_non_zeros`), and assembles every later Jacobian by
-//!   `JacobianColoring` from that pattern. The contact block moves with
-//!   the wheel, so the pattern at `t0` does not cover the later ones; an
-//!   action that multiplies by a superset pattern (every element on the
-//!   wheel's path, zeros stored) would make the probe find the superset,
-//!   and the coloured assembly would then be exact at a cost of one action
-//!   per colour (the wheelset's rows couple to every path DOF, so about as
-//!   many colours as path DOFs). The matrix itself can be supplied only by
-//!   implementing the equation traits (`OdeEquations`,
-//!   `OdeEquationsImplicit`; the right-hand side's `NonLinearOpJacobian::
-//!   jacobian_inplace` and `jacobian_sparsity`) and `OdeBuilder::
-//!   build_from_eqn`. Neither is built yet.
-//! - its BDF has no order cap: the order runs to `MAX_ORDER` = 5 (a
-//!   private constant of `bdf_state`; `BdfConfig` has step and Newton
-//!   limits only), and at the default orders the track's lightly damped
-//!   element modes hold a BDF step near 1 us (CVODE's 12 159 steps for the
-//!   first 10 ms, above), so the candidates on the full FE plant are
-//!   diffsol's one-step ESDIRK methods (`tr_bdf2`, L-stable; `esdirk34`).
+//! The peer, diffsol 0.19 (`common::peer`), goes through its closure
+//! builder ([`diffsol::OdeBuilder::rhs_implicit`]), which takes the
+//! Jacobian only as its action `J v` and assembles the matrix from actions;
+//! the action reads a Jacobian cached per `(t, y)`, so one assembly costs
+//! one plant Jacobian. The node crossings (the plant's `stop_times`, where
+//! the right-hand side's slope changes) are handled as the own integrators
+//! handle them: diffsol's stop time armed at each, the left branch up to
+//! it, a restart on the right branch after it.
+//! - Modal (176 states): the dense Jacobian differenced once per diffsol
+//!   Jacobian (177 right-hand sides), faer's dense LU, 176 actions per
+//!   assembly.
+//! - Full FE (1968 states): with `FaerSparseMat` and `FaerSparseLU`,
+//!   `OdeBuilder::build` finds the Jacobian's pattern once, by probing the
+//!   action with NaN columns at `(y0, t0)` (`find_jacobian_non_zeros`), and
+//!   assembles every later Jacobian from it by `JacobianColoring`, one
+//!   action per colour; the moving contact changes the plant's pattern at
+//!   every node crossing. The action therefore multiplies by the union of
+//!   the patterns of every element on the wheel's path, zeros stored, so
+//!   the probe finds the union and the coloured assembly is exact
+//!   everywhere; the values are the plant's analytic sparse Jacobian
+//!   scattered into it. (Supplying the matrix itself would need the
+//!   equation traits implemented by hand: `OdeEquations`,
+//!   `OdeEquationsImplicit`, the right-hand side's
+//!   `NonLinearOpJacobian::jacobian_inplace` / `jacobian_sparsity`, and
+//!   `OdeBuilder::build_from_eqn`.) Only ESDIRK34 runs there: diffsol's BDF
+//!   has no order cap (its `MAX_ORDER` = 5 is a private constant of
+//!   `bdf_state`; `BdfConfig` has step and Newton limits only), and at
+//!   orders 3-5 the track's lightly damped element modes hold a BDF step
+//!   near 1 us (CVODE's 12 159 steps for the first 10 ms, above); TR-BDF2,
+//!   second order, took 4 times ESDIRK34's steps on the modal plant.
 //!
 //! The references: full FE, Radau5 at rtol 1e-10, its convergence checked
 //! at 1e-9 (an independent check by CVODE is out of reach on the window
@@ -140,7 +140,7 @@ struct Case {
     span: Span,
 }
 
-const CASES: [Case; 13] = [
+const CASES: [Case; 14] = [
     Case {
         id: "full_fe_radau5",
         modal: false,
@@ -186,6 +186,12 @@ const CASES: [Case; 13] = [
         modal: false,
         solver: bdf2(LinearSolver::Gmres),
         span: Span::FirstAtKlu(0.002),
+    },
+    Case {
+        id: "full_fe_diffsol_esdirk34",
+        modal: false,
+        solver: Solver::Diffsol(peer::Method::Esdirk34),
+        span: Span::Searched,
     },
     Case {
         id: "modal_4khz_dopri5",
