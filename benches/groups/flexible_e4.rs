@@ -15,9 +15,13 @@
 //! | `full_fe_cvode_klu_first_10ms` | the same, first 10 ms | CVODE BDF, KLU, CVODE's default orders 1-5, at the KLU setting |
 //! | `full_fe_cvode_band_first_2ms` | the same, first 2 ms | CVODE BDF, band LU, orders capped at 2, at the KLU setting |
 //! | `full_fe_cvode_gmres_first_2ms` | the same, first 2 ms | CVODE BDF, GMRES with the band preconditioner, orders capped at 2, at the KLU setting |
+//! | `full_fe_diffsol_esdirk34` | the same | the peer: diffsol 0.19's ESDIRK34, faer sparse LU on the union of the Jacobian's patterns over the run, filled analytically |
 //! | `modal_4khz_dopri5` | modal, 85 modes to 4 kHz, 176 states | Dormand-Prince |
 //! | `modal_4khz_radau5` | the same | Radau5, differenced dense Jacobian |
 //! | `modal_4khz_cvode` | the same | CVODE BDF, dense, orders capped at 2 |
+//! | `modal_4khz_diffsol_bdf` | the same | the peer: diffsol 0.19's BDF (orders 1-5), faer dense LU, differenced dense Jacobian |
+//! | `modal_4khz_diffsol_tr_bdf2` | the same | the peer: diffsol's TR-BDF2 (ESDIRK, order 2), the same linear algebra |
+//! | `modal_4khz_diffsol_esdirk34` | the same | the peer: diffsol's ESDIRK34 (order 3), the same linear algebra |
 //! | `modal_basis_4khz` | building the modal plant (the dense eigen-decomposition, the residual flexibility) | - |
 //!
 //! CVODE is run at its best configuration for this problem: KLU on the
@@ -33,10 +37,38 @@
 //! u`), so every band LU is as dense as a full one: they take 71 s and
 //! 115 s for the first 10 ms and are timed on the first 2 ms only, at the
 //! KLU setting (same steps as KLU: the linear algebra differs, not the
-//! BDF). diffsol is not here: its closure builder assembles a Jacobian
-//! from `n` actions `J v` (1968 per Jacobian) and its sparse path takes
-//! one fixed pattern, where the moving contact changes the plant's at
-//! every node crossing.
+//! BDF).
+//!
+//! The peer, diffsol 0.19 (`common::peer`), goes through its closure
+//! builder ([`diffsol::OdeBuilder::rhs_implicit`]), which takes the
+//! Jacobian only as its action `J v` and assembles the matrix from actions;
+//! the action reads a Jacobian cached per `(t, y)`, so one assembly costs
+//! one plant Jacobian. The node crossings (the plant's `stop_times`, where
+//! the right-hand side's slope changes) are handled as the own integrators
+//! handle them: diffsol's stop time armed at each, the left branch up to
+//! it, a restart on the right branch after it.
+//! - Modal (176 states): the dense Jacobian differenced once per diffsol
+//!   Jacobian (177 right-hand sides), faer's dense LU, 176 actions per
+//!   assembly.
+//! - Full FE (1968 states): with `FaerSparseMat` and `FaerSparseLU`,
+//!   `OdeBuilder::build` finds the Jacobian's pattern once, by probing the
+//!   action with NaN columns at `(y0, t0)` (`find_jacobian_non_zeros`), and
+//!   assembles every later Jacobian from it by `JacobianColoring`, one
+//!   action per colour; the moving contact changes the plant's pattern at
+//!   every node crossing. The action therefore multiplies by the union of
+//!   the patterns of every element on the wheel's path, zeros stored, so
+//!   the probe finds the union and the coloured assembly is exact
+//!   everywhere; the values are the plant's analytic sparse Jacobian
+//!   scattered into it. (Supplying the matrix itself would need the
+//!   equation traits implemented by hand: `OdeEquations`,
+//!   `OdeEquationsImplicit`, the right-hand side's
+//!   `NonLinearOpJacobian::jacobian_inplace` / `jacobian_sparsity`, and
+//!   `OdeBuilder::build_from_eqn`.) Only ESDIRK34 runs there: diffsol's BDF
+//!   has no order cap (its `MAX_ORDER` = 5 is a private constant of
+//!   `bdf_state`; `BdfConfig` has step and Newton limits only), and at
+//!   orders 3-5 the track's lightly damped element modes hold a BDF step
+//!   near 1 us (CVODE's 12 159 steps for the first 10 ms, above); TR-BDF2,
+//!   second order, took 4 times ESDIRK34's steps on the modal plant.
 //!
 //! The references: full FE, Radau5 at rtol 1e-10, its convergence checked
 //! at 1e-9 (an independent check by CVODE is out of reach on the window
@@ -62,7 +94,9 @@ use railwear_model::flexible::FormulationSpec;
 use railwear_paper::catalogue;
 use railwear_sim::{Scenario, ScenarioPlant, run_built};
 
-use crate::common::{Found, Reference, Setting, Solver, machine, search_from, solver_spec};
+use crate::common::{
+    Found, Reference, Setting, Solver, Work, machine, peer, search_from, solver_spec,
+};
 use crate::paper_e4::{criterion_dir, median_seconds_in};
 
 /// Target relative error of the window max of |w| (issue 13).
@@ -106,7 +140,7 @@ struct Case {
     span: Span,
 }
 
-const CASES: [Case; 10] = [
+const CASES: [Case; 14] = [
     Case {
         id: "full_fe_radau5",
         modal: false,
@@ -154,6 +188,12 @@ const CASES: [Case; 10] = [
         span: Span::FirstAtKlu(0.002),
     },
     Case {
+        id: "full_fe_diffsol_esdirk34",
+        modal: false,
+        solver: Solver::Diffsol(peer::Method::Esdirk34),
+        span: Span::Searched,
+    },
+    Case {
         id: "modal_4khz_dopri5",
         modal: true,
         solver: Solver::Own(Method::Dopri5),
@@ -169,6 +209,24 @@ const CASES: [Case; 10] = [
         id: "modal_4khz_cvode",
         modal: true,
         solver: bdf2(LinearSolver::Dense),
+        span: Span::Searched,
+    },
+    Case {
+        id: "modal_4khz_diffsol_bdf",
+        modal: true,
+        solver: Solver::Diffsol(peer::Method::Bdf),
+        span: Span::Searched,
+    },
+    Case {
+        id: "modal_4khz_diffsol_tr_bdf2",
+        modal: true,
+        solver: Solver::Diffsol(peer::Method::TrBdf2),
+        span: Span::Searched,
+    },
+    Case {
+        id: "modal_4khz_diffsol_esdirk34",
+        modal: true,
+        solver: Solver::Diffsol(peer::Method::Esdirk34),
         span: Span::Searched,
     },
 ];
@@ -195,6 +253,19 @@ fn configured(modal: bool, solver: Solver, setting: Setting, span: Span) -> Scen
         s.run.duration = d;
     }
     s
+}
+
+/// One run of `s` from the built `plant` by `solver` at `setting` (the
+/// own methods by `run_built`, diffsol by [`peer::run_built`]): the window
+/// max of |w| \[N\] and the work.
+fn run_once(solver: Solver, s: &Scenario, plant: &ScenarioPlant, setting: Setting) -> (f64, Work) {
+    if let Solver::Diffsol(method) = solver {
+        let (max, _, work) =
+            peer::run_built(plant, &s.run, method, setting.value()).expect("the run succeeds");
+        return (max, work);
+    }
+    let out = run_built(&s.name, plant, &s.run, None).expect("the run succeeds");
+    (out.summary.abrasion.max, Work::of(&out.summary.statistics))
 }
 
 /// What the group found for one case.
@@ -252,9 +323,9 @@ pub fn flexible_e4(c: &mut Criterion) {
     let mut printed_machine = false;
     for case in CASES {
         // Built when the case is selected: the search, then the plant.
-        let mut prepared: Option<(Scenario, ScenarioPlant)> = None;
+        let mut prepared: Option<(Scenario, ScenarioPlant, Setting)> = None;
         group.bench_function(case.id, |b| {
-            let (s, plant) = prepared.get_or_insert_with(|| {
+            let (s, plant, setting) = prepared.get_or_insert_with(|| {
                 if !printed_machine {
                     eprintln!("flexible_e4: {}", machine());
                     printed_machine = true;
@@ -262,14 +333,11 @@ pub fn flexible_e4(c: &mut Criterion) {
                 let row = prepare(case, &mut refs, &rows);
                 let s = configured(case.modal, case.solver, row.found.setting, case.span);
                 let plant = ScenarioPlant::new(&s).expect("the plant builds");
+                let setting = row.found.setting;
                 rows.push(row);
-                (s, plant)
+                (s, plant, setting)
             });
-            b.iter(|| {
-                let out =
-                    run_built(&s.name, black_box(&*plant), &s.run, None).expect("the run succeeds");
-                black_box(out.summary.statistics.steps)
-            });
+            b.iter(|| black_box(run_once(case.solver, s, black_box(&*plant), *setting).0));
         });
     }
     let s = base(true);
@@ -313,7 +381,10 @@ fn prepare(case: Case, refs: &mut References, rows: &[Row]) -> Row {
             // and implicit Euler from 1e-5, where a full FE run takes
             // seconds (their cost grows fastest with the tolerance).
             let initial = match case.solver {
-                Solver::Own(Method::Radau5 | Method::Dopri5) => Setting::Rtol(1e-6),
+                Solver::Own(Method::Radau5 | Method::Dopri5)
+                | Solver::Diffsol(peer::Method::TrBdf2 | peer::Method::Esdirk34) => {
+                    Setting::Rtol(1e-6)
+                }
                 _ => Setting::Rtol(1e-5),
             };
             search_from(
@@ -363,17 +434,9 @@ fn prepare(case: Case, refs: &mut References, rows: &[Row]) -> Row {
     let timed = configured(case.modal, case.solver, found.setting, case.span);
     let simulated = timed.run.duration;
     let plant = ScenarioPlant::new(&timed).expect("the plant builds");
-    let out = run_built(&timed.name, &plant, &timed.run, None).expect("the run succeeds");
-    let st = out.summary.statistics;
-    let work = format!(
-        "steps {}, rejected {}, rhs {}, jacobians {}, LU {}, Newton {}",
-        st.steps,
-        st.rejected_steps,
-        st.rhs_evaluations + st.jacobian_rhs_evaluations,
-        st.jacobian_evaluations,
-        st.lu_factorisations,
-        st.newton_iterations
-    );
+    let work = run_once(case.solver, &timed, &plant, found.setting)
+        .1
+        .describe();
     let model_error = if case.modal {
         let full = refs.get(false);
         format!(
@@ -483,6 +546,22 @@ fn summary(rows: &[Row], refs: &References, since: SystemTime) {
             k.found.error,
             a.found.error,
             ta / tk
+        );
+    }
+    // The modal plant: the peer's fastest against the rest's, both on target.
+    let modal_fastest = |peer: bool| {
+        rows.iter()
+            .filter(|r| r.case.modal && r.found.on_target)
+            .filter(|r| matches!(r.case.solver, Solver::Diffsol(_)) == peer)
+            .filter_map(|r| median(r.case.id).map(|t| (r.case.id, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    if let (Some((pid, tp)), Some((oid, to))) = (modal_fastest(true), modal_fastest(false)) {
+        let _ = writeln!(
+            md,
+            "\nModal (on the target): diffsol's fastest, `{pid}`, takes {:.3} x the time of the \
+             fastest of the others run, `{oid}`.",
+            tp / to
         );
     }
     for r in rows {
