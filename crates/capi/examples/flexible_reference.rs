@@ -9,11 +9,13 @@
 //!
 //! `cargo run --profile test -p railwear-capi --example flexible_reference -- OUT_DIR`
 
+#[path = "../tests/common/small_flexible.rs"]
+mod small_flexible;
+
 use std::error::Error;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use railwear_paper::catalogue;
 use railwear_sim::{ScenarioPlant, SimError, run_built};
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -21,20 +23,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         .nth(1)
         .ok_or("usage: flexible_reference OUT_DIR")?
         .into();
-    let mut scenario = catalogue::builtin("flexible-f3").ok_or("no built-in flexible-f3")?;
-    let (duration, window) = (0.03, [0.1, 0.4]);
-    let spec = scenario
-        .model
-        .track
-        .flexible
-        .as_mut()
-        .ok_or("flexible-f3 has no flexible track")?;
-    spec.bays = 16;
-    spec.elements_per_bay = 10;
-    spec.devices[0].sleepers =
-        railwear_sim::window_sleepers(spec, scenario.model.speed, duration, window)?;
-    scenario.run.duration = duration;
-    scenario.run.window = window;
+    let mut scenario = small_flexible::small_f3()?;
     // As the FMU's `external_control = true` sets it.
     railwear_capi::engine::set_external_control(&mut scenario);
     let toml = dir.join("flexible-small.toml");

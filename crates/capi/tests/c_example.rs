@@ -3,6 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+#[path = "common/small_flexible.rs"]
+mod small_flexible;
+
 use railwear_model::NamedSignals;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -211,26 +214,6 @@ fn six_significant(v: f64) -> String {
     }
 }
 
-/// `flexible-f3` shortened to 16 bays of 10 elements and 30 ms (window
-/// 0.1-0.4 m), its devices at the sleepers around the wheel's path (as
-/// `tests/flexible.rs` builds it), written as a TOML file.
-fn small_flexible_toml() -> (PathBuf, railwear_sim::Scenario) {
-    let mut s = catalogue::builtin("flexible-f3").unwrap();
-    let (duration, window) = (0.03, [0.1, 0.4]);
-    let spec = s.model.track.flexible.as_mut().unwrap();
-    spec.bays = 16;
-    spec.elements_per_bay = 10;
-    spec.devices[0].sleepers =
-        railwear_sim::window_sleepers(spec, s.model.speed, duration, window).unwrap();
-    s.run.duration = duration;
-    s.run.window = window;
-    let path = std::env::temp_dir().join(format!("railwear-flexible-{}.toml", std::process::id()));
-    std::fs::write(&path, s.to_toml().unwrap()).unwrap();
-    // The reference reads the same file the C program reads.
-    let read = railwear_sim::Scenario::from_file(&path).unwrap();
-    (path, read)
-}
-
 /// The rows `examples/c/flexible_devices.c` prints, from the engine the C
 /// ABI wraps driven the same way: t, N, then F_act[j] and i_act[j] of each
 /// device.
@@ -277,7 +260,7 @@ fn rust_flexible_rows(scenario: &railwear_sim::Scenario) -> Vec<Vec<f64>> {
 /// which exits non-zero otherwise).
 #[test]
 fn c_program_drives_devices_at_individual_sleepers() {
-    let (toml, scenario) = small_flexible_toml();
+    let (toml, scenario) = small_flexible::small_f3_toml("flexible").unwrap();
     let exe = compile(
         &repository().join("examples/c/flexible_devices.c"),
         "flexible_devices",

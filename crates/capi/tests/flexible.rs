@@ -5,29 +5,15 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+#[path = "common/small_flexible.rs"]
+mod small_flexible;
+
 use railwear_capi::engine::{CapiError, PlantHandle, Run, Settings, set_external_control};
 use railwear_methods::Method;
 use railwear_model::NamedSignals;
 use railwear_model::flexible::FormulationSpec;
 use railwear_paper::catalogue;
 use railwear_sim::{IntegratorSpec, Scenario, ScenarioPlant, run_built};
-
-/// `flexible-f3` shortened to 16 bays of 10 elements and 30 ms (0.45 m at
-/// 15 m/s, window 0.1-0.4 m), its devices (F3's, acceleration feedback)
-/// at the sleepers around the wheel's path: a few seconds in a debug build.
-fn small_f3() -> Scenario {
-    let mut s = catalogue::builtin("flexible-f3").unwrap();
-    let duration = 0.03;
-    let window = [0.1, 0.4];
-    let spec = s.model.track.flexible.as_mut().unwrap();
-    spec.bays = 16;
-    spec.elements_per_bay = 10;
-    spec.devices[0].sleepers =
-        railwear_sim::window_sleepers(spec, s.model.speed, duration, window).unwrap();
-    s.run.duration = duration;
-    s.run.window = window;
-    s
-}
 
 /// Every recorded output (`ScenarioPlant::recorded_output_names`) at every
 /// sample of the command line's run of `scenario`.
@@ -83,7 +69,7 @@ fn assert_bitwise(names: &[String], a: &[(f64, Vec<f64>)], b: &[(f64, Vec<f64>)]
 /// samples equals the command line's bit for bit.
 #[test]
 fn flexible_radau5_through_the_grid_reproduces_the_cli_bit_for_bit() {
-    let scenario = small_f3();
+    let scenario = small_flexible::small_f3().unwrap();
     assert_eq!(scenario.run.integrator.method, Method::Radau5);
     let (names, cli) = cli_samples(&scenario);
     assert_eq!(cli.len(), 451, "0.45 m at 1 mm");
@@ -100,7 +86,7 @@ fn flexible_radau5_through_the_grid_reproduces_the_cli_bit_for_bit() {
 /// on each sample), equal the command line bit for bit too.
 #[test]
 fn modal_dopri5_and_rk4_reproduce_the_cli_bit_for_bit() {
-    let mut scenario = small_f3();
+    let mut scenario = small_flexible::small_f3().unwrap();
     let spec = scenario.model.track.flexible.as_mut().unwrap();
     spec.formulation = FormulationSpec::Modal { cutoff: 4000.0 };
     scenario.run.integrator = IntegratorSpec::adaptive(Method::Dopri5, 1e-6);
@@ -116,7 +102,7 @@ fn modal_dopri5_and_rk4_reproduce_the_cli_bit_for_bit() {
 
 /// `small_f3` with every device external, on the modal plant (fast).
 fn external_f3() -> Scenario {
-    let mut s = small_f3();
+    let mut s = small_flexible::small_f3().unwrap();
     let spec = s.model.track.flexible.as_mut().unwrap();
     spec.formulation = FormulationSpec::Modal { cutoff: 4000.0 };
     s.run.integrator = IntegratorSpec::adaptive(Method::Dopri5, 1e-6);

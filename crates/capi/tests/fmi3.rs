@@ -5,29 +5,13 @@
 
 #![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+#[path = "common/fmu_log.rs"]
+mod fmu_log;
+
 use std::ffi::{CStr, CString, c_char, c_void};
-use std::sync::Mutex;
 
+use fmu_log::{last_log, log};
 use railwear_capi::fmi3::*;
-
-/// The messages the instances logged, in order.
-static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
-
-unsafe extern "C" fn log(
-    _env: *mut c_void,
-    status: Fmi3Status,
-    _cat: *const c_char,
-    msg: *const c_char,
-) {
-    let text = unsafe { CStr::from_ptr(msg) }
-        .to_string_lossy()
-        .into_owned();
-    LOG.lock().unwrap().push(format!("{status}: {text}"));
-}
-
-fn last_log() -> String {
-    LOG.lock().unwrap().last().cloned().unwrap_or_default()
-}
 
 fn instantiate(name: &CStr, token: &str) -> *mut c_void {
     let token = CString::new(token).unwrap();

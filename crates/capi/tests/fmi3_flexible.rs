@@ -5,47 +5,19 @@
 
 #![allow(unsafe_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use std::ffi::{CStr, CString, c_char, c_void};
-use std::sync::Mutex;
+#[path = "common/small_flexible.rs"]
+mod small_flexible;
 
+#[path = "common/fmu_log.rs"]
+mod fmu_log;
+
+use std::ffi::CString;
+
+use fmu_log::{LOG, log};
 use railwear_capi::engine::{PlantHandle, Run, Settings, set_external_control};
 use railwear_capi::fmi3::*;
 use railwear_model::NamedSignals;
-use railwear_paper::catalogue;
-use railwear_sim::{Scenario, ScenarioPlant};
-
-/// The messages the instance logged, in order.
-static LOG: Mutex<Vec<String>> = Mutex::new(Vec::new());
-
-unsafe extern "C" fn log(
-    _env: *mut c_void,
-    status: Fmi3Status,
-    _cat: *const c_char,
-    msg: *const c_char,
-) {
-    let text = unsafe { CStr::from_ptr(msg) }
-        .to_string_lossy()
-        .into_owned();
-    LOG.lock().unwrap().push(format!("{status}: {text}"));
-}
-
-/// `flexible-f3` shortened to 16 bays of 10 elements and 30 ms (as
-/// `tests/flexible.rs` builds it), written to a TOML file.
-fn small_flexible_toml() -> (std::path::PathBuf, Scenario) {
-    let mut s = catalogue::builtin("flexible-f3").unwrap();
-    let (duration, window) = (0.03, [0.1, 0.4]);
-    let spec = s.model.track.flexible.as_mut().unwrap();
-    spec.bays = 16;
-    spec.elements_per_bay = 10;
-    spec.devices[0].sleepers =
-        railwear_sim::window_sleepers(spec, s.model.speed, duration, window).unwrap();
-    s.run.duration = duration;
-    s.run.window = window;
-    let path = std::env::temp_dir().join(format!("railwear-fmu-flex-{}.toml", std::process::id()));
-    std::fs::write(&path, s.to_toml().unwrap()).unwrap();
-    let read = Scenario::from_file(&path).unwrap();
-    (path, read)
-}
+use railwear_sim::ScenarioPlant;
 
 fn vr_of(name: &str) -> Vr {
     let k = OUTPUTS.iter().position(|(n, _, _)| *n == name).unwrap();
@@ -60,7 +32,7 @@ fn vr_of(name: &str) -> Vr {
 /// and building the run logged the mapping as a warning.
 #[test]
 fn the_fmu_steps_a_flexible_scenario_with_i_des_on_every_device() {
-    let (toml, scenario) = small_flexible_toml();
+    let (toml, scenario) = small_flexible::small_f3_toml("fmu-flex").unwrap();
     let token = CString::new(INSTANTIATION_TOKEN).unwrap();
     let inst = unsafe {
         fmi3InstantiateCoSimulation(
