@@ -205,6 +205,9 @@ const TORSIONAL_TARGET_IMPLICIT_EULER: f64 = 1e-5;
 /// [`TORSIONAL_TARGET_IMPLICIT_EULER`]). Each iteration is `init` plus
 /// `advance_to` on an integrator built once.
 fn torsional_standin(c: &mut Criterion) {
+    if !common::solvers_group_selected("torsional_standin") {
+        return;
+    }
     let problem = torsional_problem();
     let reference = problem.reference();
     let mut group = c.benchmark_group("torsional_standin");

@@ -670,6 +670,43 @@ pub fn selected(args: &[String], name: &str) -> bool {
         || (!filters.is_empty() && !filters.iter().any(|f| name.contains(f.as_str()))))
 }
 
+/// The groups of the `solvers` bench target, for [`group_selected`].
+pub const SOLVERS_GROUPS: [&str; 6] = [
+    "torsional_standin",
+    "paper_e4",
+    "stiff_testset",
+    "cvode_linear_solvers",
+    "flexible_e4",
+    "flexible_scaling",
+];
+
+/// Whether group `group` of `groups` should do its set-up (the reference
+/// and tolerance-search runs before its benchmarks, which criterion's name
+/// filter does not skip) for the command line `args`: yes without a
+/// filter, no when every filter names another group of `groups` (the
+/// filter's part before its first `/`, e.g. `flexible_e4/modal_4khz_(diffsol|dopri5)`
+/// names `flexible_e4`), yes otherwise (a filter that may match this
+/// group's ids, e.g. a bare function name or a part of a group name).
+pub fn group_selected(args: &[String], group: &str, groups: &[&str]) -> bool {
+    let filters: Vec<&String> = args
+        .iter()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    filters.is_empty()
+        || filters.iter().any(|f| {
+            let head = f.split('/').next().unwrap_or(f);
+            head == group || !groups.contains(&head)
+        })
+}
+
+/// [`group_selected`] for a group of the `solvers` target, on this
+/// process's arguments.
+pub fn solvers_group_selected(group: &str) -> bool {
+    let args: Vec<String> = std::env::args().collect();
+    group_selected(&args, group, &SOLVERS_GROUPS)
+}
+
 /// The machine, for the reports: CPU model, cores, load averages.
 pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")

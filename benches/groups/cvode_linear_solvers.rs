@@ -37,6 +37,9 @@ fn run(
 
 /// The group (see the module documentation).
 pub fn cvode_linear_solvers(c: &mut Criterion) {
+    if !crate::common::solvers_group_selected("cvode_linear_solvers") {
+        return;
+    }
     let mut group = c.benchmark_group("cvode_linear_solvers");
     group.sample_size(10);
     group.warm_up_time(Duration::from_secs(1));

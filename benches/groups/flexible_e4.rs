@@ -701,6 +701,9 @@ fn scaling_table(title: &str, rows: &[ScalingPoint]) -> String {
 /// dir>/flexible_scaling/summary.md` (issue 13's target: a slope of at
 /// most 1.2 per step over n_bays).
 pub fn flexible_scaling(c: &mut Criterion) {
+    if !crate::common::solvers_group_selected("flexible_scaling") {
+        return;
+    }
     let mut group = c.benchmark_group("flexible_scaling");
     group.sample_size(10);
     let bays: Vec<ScalingPoint> = SCALING_BAYS

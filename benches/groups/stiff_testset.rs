@@ -61,6 +61,9 @@ const METHODS: [Method; 2] = [Method::Radau5, Method::Cvode];
 
 /// The group.
 pub fn stiff_testset(c: &mut Criterion) {
+    if !crate::common::solvers_group_selected("stiff_testset") {
+        return;
+    }
     let mut group = c.benchmark_group("stiff_testset");
     group.sample_size(10);
     group.warm_up_time(Duration::from_secs(1));
