@@ -69,6 +69,60 @@ fn flexible_preset_midspan_receptance_peaks_at_pinned_pinned() {
     let _ = fs::remove_dir_all(&dir);
 }
 
+/// The same from the command line at TRACK.md's other sleeper spacing:
+/// `flexible-f1` written out by `railwear params` with `sleeper_spacing =
+/// 0.65` (the rest unchanged) peaks at mid-span within 2 % of the
+/// pinned-pinned frequency 939.7 Hz there (TRACK.md 4.1; the library test
+/// measures 935.8 Hz, -0.4 %).
+#[test]
+fn midspan_receptance_peaks_at_pinned_pinned_for_a_065_m_spacing() {
+    let dir = temp("peak-065");
+    let params = railwear(&dir, &["params", "--scenario", "flexible-f1"]);
+    assert!(
+        params.status.success(),
+        "{}",
+        String::from_utf8_lossy(&params.stderr)
+    );
+    let toml = String::from_utf8(params.stdout).unwrap();
+    assert_eq!(toml.matches("sleeper_spacing = 0.6\n").count(), 1);
+    let toml = toml.replace("sleeper_spacing = 0.6\n", "sleeper_spacing = 0.65\n");
+    fs::write(dir.join("f1-065.toml"), toml).unwrap();
+    let o = railwear(
+        &dir,
+        &[
+            "receptance",
+            "--scenario",
+            "f1-065.toml",
+            "--at",
+            "midspan",
+            "--from",
+            "800",
+            "--to",
+            "1100",
+            "--step",
+            "1",
+            "--out",
+            "out",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = fs::read_to_string(dir.join("out/receptance.csv")).unwrap();
+    let mut lines = text.lines();
+    // One point: no `at` column.
+    assert_eq!(lines.next(), Some("frequency,real,imag,magnitude,phase"));
+    let (peak, _) = lines
+        .map(|line| {
+            let cols: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
+            (cols[0], cols[3])
+        })
+        .fold(
+            (0.0, 0.0),
+            |best, (f, m)| if m > best.1 { (f, m) } else { best },
+        );
+    assert!((peak / 939.7 - 1.0).abs() < 0.02, "peak at {peak} Hz");
+    let _ = fs::remove_dir_all(&dir);
+}
+
 /// Bad input: one line on stderr, exit 2, no output directory.
 #[test]
 fn bad_receptance_input_is_one_line_exit_2_and_writes_nothing() {
