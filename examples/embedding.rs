@@ -57,6 +57,9 @@ const CONTROL_PERIOD: f64 = 1e-3;
 const MONITOR: usize = 15;
 /// Simulated time [s] (the paper's run: 0.5 s, 7.5 m at 15 m/s).
 const DURATION: f64 = 0.5;
+/// Spacing of the samples the irregularity is tabulated for [m] (the
+/// `paper` scenario's output spacing).
+const SAMPLE_SPACING: f64 = 1e-3;
 /// The evaluation window along the track [m] (the paper's 5th to 7th metre).
 const WINDOW: [f64; 2] = [5.0, 7.0];
 /// Print a row of the table every this many control periods (20 ms).
@@ -261,6 +264,14 @@ fn run(
     // boundaries (none on this one-segment track) as stop times.
     plant.set_current_demand(0.0);
     integrator.set_stop_times(&plant.stop_times(0.0, DURATION))?;
+    // The irregularity tabulated over the run (a polynomial table: 45 ns a
+    // right-hand side instead of 5.4 us for the direct 255-harmonic sum,
+    // the same values to round-off), for the samples of 1 mm over
+    // DURATION, as Python's `railwear.Plant` tabulates the `paper`
+    // scenario's run.
+    let samples = (DURATION * plant.speed() / SAMPLE_SPACING + 1e-9).floor() as usize + 1;
+    let mut tabulated = plant.tabulated_for_samples(SAMPLE_SPACING / plant.speed(), 0..samples)?;
+    let plant = &mut tabulated;
     let y0 = plant.equilibrium(0.0)?;
     integrator.init(plant, 0.0, &y0)?;
 

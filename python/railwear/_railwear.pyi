@@ -112,7 +112,9 @@ def growth_study(study: str | os.PathLike[str]) -> str:
 class Plant:
     """The wheelset/track plant of MODEL.md built from a scenario's model: the
     lumped track, or the flexible track (TRACK.md; full FE or modal) when the
-    model has ``[model.track.flexible]``."""
+    model has ``[model.track.flexible]``. Its rail irregularity is tabulated
+    over the scenario's run (the direct harmonic sum past its end; the same
+    values to 1e-13 of the amplitude)."""
 
     def __init__(self, scenario: Scenario | str | os.PathLike[str] | dict[str, Any]) -> None: ...
     @property

@@ -6,7 +6,7 @@ use pyo3::types::PyDict;
 use railwear_methods::Method;
 use railwear_model::{ControllerSpec, NamedSignals, Plant};
 use railwear_ode::Integrator;
-use railwear_sim::{IntegratorSpec, Scenario, ScenarioPlant};
+use railwear_sim::{IntegratorSpec, Scenario, ScenarioPlant, tabulate_for_run};
 
 use crate::convert;
 use crate::errors;
@@ -110,9 +110,15 @@ impl PyPlant {
             ScenarioPlant::new(&scenario)
                 .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?
         } else {
+            // Its irregularity tabulated over the scenario's run (45 ns a
+            // right-hand side instead of 5.4 us for the 255-harmonic sum;
+            // outside the table the sum, the same values to round-off), as
+            // the C ABI steps it.
+            let plant = Plant::new(&scenario.model)
+                .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?;
             ScenarioPlant::Lumped(Box::new(
-                Plant::new(&scenario.model)
-                    .map_err(|e| errors::input(py, format!("[model] of {source}: {e}")))?,
+                tabulate_for_run(plant, &scenario.run)
+                    .map_err(|e| errors::input(py, format!("[run] of {source}: {e}")))?,
             ))
         };
         Ok(Self { plant, scenario })
