@@ -84,22 +84,23 @@ fn simulate_e4(c: &mut Criterion) {
             black_box(out.summary.abrasion.max)
         });
     });
+    // As `railwear simulate` writes: rows formatted by `write_row` on a
+    // second thread while the run computes the next ones.
+    let run_behind = |write_row: &mut (dyn FnMut(f64, &[f64]) -> std::io::Result<()> + Send)| {
+        let (out, written) = write_behind(names.len(), write_row, |sink| {
+            let mut observer = |t: f64, o: &[f64]| sink.push(t, o).map_err(io);
+            run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
+        });
+        written.expect("rows written");
+        out.expect("E4 runs").summary.abrasion.max
+    };
     g.bench_function("csv_behind", |b| {
         b.iter(|| {
             let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
             let mut w = CsvWriter::new(file, names).expect("header");
-            let (out, written) = write_behind(
-                names.len(),
-                |t, o| w.row(t, o),
-                |sink| {
-                    let mut observer = |t: f64, o: &[f64]| sink.push(t, o).map_err(io);
-                    run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
-                },
-            );
-            written.expect("rows written");
-            let out = out.expect("E4 runs");
+            let max = run_behind(&mut |t, o| w.row(t, o));
             w.into_inner().flush().expect("flush");
-            black_box(out.summary.abrasion.max)
+            black_box(max)
         });
     });
 
@@ -107,18 +108,9 @@ fn simulate_e4(c: &mut Criterion) {
         b.iter(|| {
             let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
             let mut w = NpyWriter::new(file, names).expect("header");
-            let (out, written) = write_behind(
-                names.len(),
-                |t, o| w.row(t, o),
-                |sink| {
-                    let mut observer = |t: f64, o: &[f64]| sink.push(t, o).map_err(io);
-                    run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
-                },
-            );
-            written.expect("rows written");
-            let out = out.expect("E4 runs");
+            let max = run_behind(&mut |t, o| w.row(t, o));
             w.finish().expect("npy header").flush().expect("flush");
-            black_box(out.summary.abrasion.max)
+            black_box(max)
         });
     });
     g.finish();
