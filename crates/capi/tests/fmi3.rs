@@ -8,30 +8,10 @@
 #[path = "common/fmu_log.rs"]
 mod fmu_log;
 
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::{CStr, c_char, c_void};
 
-use fmu_log::{last_log, log};
+use fmu_log::{instantiate, last_log};
 use railwear_capi::fmi3::*;
-
-fn instantiate(name: &CStr, token: &str) -> *mut c_void {
-    let token = CString::new(token).unwrap();
-    unsafe {
-        fmi3InstantiateCoSimulation(
-            name.as_ptr(),
-            token.as_ptr(),
-            std::ptr::null(),
-            false,
-            false,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            std::ptr::null_mut(),
-            Some(log),
-            std::ptr::null_mut(),
-        )
-    }
-}
 
 fn get_f64(inst: *mut c_void, vr: Vr) -> (Fmi3Status, f64) {
     let mut v = f64::NAN;

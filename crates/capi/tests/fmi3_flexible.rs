@@ -13,7 +13,7 @@ mod fmu_log;
 
 use std::ffi::CString;
 
-use fmu_log::{LOG, log};
+use fmu_log::LOG;
 use railwear_capi::engine::{PlantHandle, Run, Settings, set_external_control};
 use railwear_capi::fmi3::*;
 use railwear_model::NamedSignals;
@@ -33,23 +33,7 @@ fn vr_of(name: &str) -> Vr {
 #[test]
 fn the_fmu_steps_a_flexible_scenario_with_i_des_on_every_device() {
     let (toml, scenario) = small_flexible::small_f3_toml("fmu-flex").unwrap();
-    let token = CString::new(INSTANTIATION_TOKEN).unwrap();
-    let inst = unsafe {
-        fmi3InstantiateCoSimulation(
-            c"flex".as_ptr(),
-            token.as_ptr(),
-            std::ptr::null(),
-            false,
-            false,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            std::ptr::null_mut(),
-            Some(log),
-            std::ptr::null_mut(),
-        )
-    };
+    let inst = fmu_log::instantiate(c"flex", INSTANTIATION_TOKEN);
     assert!(!inst.is_null());
     let path = CString::new(toml.to_str().unwrap()).unwrap();
     unsafe {
