@@ -9,6 +9,20 @@ use std::fs;
 mod common;
 use common::{fresh as temp, railwear};
 
+/// `railwear receptance` on `scenario` at `points` over `band` (Hz) in
+/// 1 Hz steps into `dir/out`: the run must succeed; returns the CSV.
+fn sweep(dir: &std::path::Path, scenario: &str, points: &[&str], band: (u32, u32)) -> String {
+    let (from, to) = (band.0.to_string(), band.1.to_string());
+    let mut args = vec!["receptance", "--scenario", scenario];
+    for point in points {
+        args.extend(["--at", point]);
+    }
+    args.extend(["--from", &from, "--to", &to, "--step", "1", "--out", "out"]);
+    let o = railwear(dir, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    fs::read_to_string(dir.join("out/receptance.csv")).unwrap()
+}
+
 /// TRACK.md 4.4 from the command line: on `flexible-f1` (TRACK.md section
 /// 3 values, d = 0.6 m) the mid-span receptance peaks within 2 % of the
 /// pinned-pinned frequency 1067.8 Hz; the CSV has the documented columns,
@@ -16,28 +30,7 @@ use common::{fresh as temp, railwear};
 #[test]
 fn flexible_preset_midspan_receptance_peaks_at_pinned_pinned() {
     let dir = temp("peak");
-    let o = railwear(
-        &dir,
-        &[
-            "receptance",
-            "--scenario",
-            "flexible-f1",
-            "--at",
-            "midspan",
-            "--at",
-            "sleeper",
-            "--from",
-            "900",
-            "--to",
-            "1200",
-            "--step",
-            "1",
-            "--out",
-            "out",
-        ],
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = fs::read_to_string(dir.join("out/receptance.csv")).unwrap();
+    let text = sweep(&dir, "flexible-f1", &["midspan", "sleeper"], (900, 1200));
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("at,frequency,real,imag,magnitude,phase"));
     let mut best = (0.0, 0.0);
@@ -87,26 +80,7 @@ fn midspan_receptance_peaks_at_pinned_pinned_for_a_065_m_spacing() {
     assert_eq!(toml.matches("sleeper_spacing = 0.6\n").count(), 1);
     let toml = toml.replace("sleeper_spacing = 0.6\n", "sleeper_spacing = 0.65\n");
     fs::write(dir.join("f1-065.toml"), toml).unwrap();
-    let o = railwear(
-        &dir,
-        &[
-            "receptance",
-            "--scenario",
-            "f1-065.toml",
-            "--at",
-            "midspan",
-            "--from",
-            "800",
-            "--to",
-            "1100",
-            "--step",
-            "1",
-            "--out",
-            "out",
-        ],
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = fs::read_to_string(dir.join("out/receptance.csv")).unwrap();
+    let text = sweep(&dir, "f1-065.toml", &["midspan"], (800, 1100));
     let mut lines = text.lines();
     // One point: no `at` column.
     assert_eq!(lines.next(), Some("frequency,real,imag,magnitude,phase"));
