@@ -39,6 +39,23 @@ fn io(e: std::io::Error) -> SimError {
     SimError::io(std::path::Path::new("bench"), &e)
 }
 
+/// One E4 run written as `railwear simulate` writes: rows formatted by
+/// `write_row` on a second thread while the run computes the next ones
+/// (generic, so the writer's call is the same static call as there).
+/// Returns the summary's `abrasion.max` (kept from being optimised away).
+fn run_behind(
+    scenario: &Scenario,
+    plant: &Plant,
+    write_row: impl FnMut(f64, &[f64]) -> std::io::Result<()> + Send,
+) -> f64 {
+    let (out, written) = write_behind(plant.output_names().len(), write_row, |sink| {
+        let mut observer = |t: f64, o: &[f64]| sink.push(t, o).map_err(io);
+        run_plant(&scenario.name, plant, &scenario.run, Some(&mut observer))
+    });
+    written.expect("rows written");
+    out.expect("E4 runs").summary.abrasion.max
+}
+
 fn simulate_e4(c: &mut Criterion) {
     let (scenario, plant) = e4();
     let names = plant.output_names();
@@ -84,21 +101,11 @@ fn simulate_e4(c: &mut Criterion) {
             black_box(out.summary.abrasion.max)
         });
     });
-    // As `railwear simulate` writes: rows formatted by `write_row` on a
-    // second thread while the run computes the next ones.
-    let run_behind = |write_row: &mut (dyn FnMut(f64, &[f64]) -> std::io::Result<()> + Send)| {
-        let (out, written) = write_behind(names.len(), write_row, |sink| {
-            let mut observer = |t: f64, o: &[f64]| sink.push(t, o).map_err(io);
-            run_plant(&scenario.name, &plant, &scenario.run, Some(&mut observer))
-        });
-        written.expect("rows written");
-        out.expect("E4 runs").summary.abrasion.max
-    };
     g.bench_function("csv_behind", |b| {
         b.iter(|| {
             let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
             let mut w = CsvWriter::new(file, names).expect("header");
-            let max = run_behind(&mut |t, o| w.row(t, o));
+            let max = run_behind(&scenario, &plant, |t, o| w.row(t, o));
             w.into_inner().flush().expect("flush");
             black_box(max)
         });
@@ -108,7 +115,7 @@ fn simulate_e4(c: &mut Criterion) {
         b.iter(|| {
             let file = BufWriter::with_capacity(1 << 16, File::create(&path).expect("temp file"));
             let mut w = NpyWriter::new(file, names).expect("header");
-            let max = run_behind(&mut |t, o| w.row(t, o));
+            let max = run_behind(&scenario, &plant, |t, o| w.row(t, o));
             w.finish().expect("npy header").flush().expect("flush");
             black_box(max)
         });
